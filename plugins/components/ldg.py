@@ -1,0 +1,88 @@
+"""Landing-gear lever (main panel): pulled out along +z to unlock, moved along x between UP and DOWN, released."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
+from arto_exec.plugins import hookimpl
+
+
+class LandingGear(PositionedType):
+    name = "ldg"
+    description = "LDG lever: pull-out to unlock, long travel against a spring, locks at UP/DOWN"
+    classes = {0: "not pulled enough / not unlocked", 1: "not moved far enough", 2: "correct but released abruptly",
+               3: "correct, released gently"}
+    actions = {
+        "set": ActionSpec(
+            "set",
+            "pull the lever out, move it to UP or DOWN and release it gently",
+            {
+                "type": "object",
+                "additionalProperties": False,
+                "required": ["position"],
+                "properties": {"position": {"type": ["string", "integer"]}, "force_n": force_arg()},
+            },
+        )
+    }
+    faults = {
+        **{
+            f.name: f
+            for f in (
+                FaultSpec("weak_pull", 0, "the pull-out force is below the unlock force"),
+                FaultSpec("lock_stuck", 0, "the lock does not release"),
+                FaultSpec("short_travel", 1, "the travel is cut short before the lock"),
+                FaultSpec("abrupt_release", 2, "the gripper opens before the lever has settled in its lock"),
+            )
+        },
+        **ROBOT_FAULTS,
+    }
+    params_schema = {
+        "type": "object",
+        "additionalProperties": False,
+        "required": ["positions", "offsets_m", "unlock_force_n", "pull_out_m"],
+        "properties": {
+            "positions": {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2},
+            "offsets_m": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+            "unlock_force_n": {"type": "number", "minimum": 5, "maximum": 100},
+            "pull_out_m": {"type": "number", "minimum": 0.003, "maximum": 0.04},
+            "spring_force_n": {"type": "number", "minimum": 0, "maximum": 80},
+            "command_force_n": {"type": "number", "exclusiveMinimum": 0, "maximum": 140},
+        },
+    }
+    state_schema = {"type": "string"}
+    validator: dict[str, Any] = {
+        "target_length": 3000,
+        "scaling": "standard",
+        "channels": ["Fx", "Fy", "Fz", "dX", "dY", "dZ"],
+        "branches": [["Fx", "Fy", "Fz"], ["dX", "dY", "dZ"]],
+    }
+
+    def check_component(self, component):
+        problems = super().check_component(component)
+        if component.params["unlock_force_n"] >= component.max_force_n:
+            problems.append((("params", "unlock_force_n"), "unlock force is not below max_force_n"))
+        return problems
+
+    def commanded_load(self, component, action, args):
+        p = component.params
+        return float(args.get("force_n", p.get("command_force_n", 1.3 * p["unlock_force_n"]))), 0.0
+
+    def success_class(self, component, action, args, state) -> int:
+        return 3
+
+    def cause(self, class_index, component, action, args):
+        if class_index == 2:
+            return "lever reached its position but was released abruptly"
+        return super().cause(class_index, component, action, args)
+
+    def success_map(self):
+        return {"set": "class 3 (correct, released gently); class 2 (released abruptly) is a failure"}
+
+    def approach(self, component, action, args):
+        return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
+
+
+@hookimpl
+def arto_component_types():
+    return [LandingGear()]
