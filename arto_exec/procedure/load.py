@@ -86,7 +86,8 @@ def _short(err: jsonschema.ValidationError) -> str:
     if v == "type":
         want = err.validator_value
         want = " or ".join(want) if isinstance(want, list) else want
-        return f"expected {want}, got {type_name(inst)} {_repr(inst)}"
+        shown = "" if isinstance(inst, (dict, list)) else f" {_repr(inst)}"
+        return f"expected {want}, got {type_name(inst)}{shown}"
     if v == "enum":
         return f"{_repr(inst)} is not one of {', '.join(map(str, err.validator_value))}"
     if v == "const":
@@ -102,6 +103,8 @@ def _short(err: jsonschema.ValidationError) -> str:
         return "must not be empty"
     if v == "maxLength":
         return f"longer than {err.validator_value} characters"
+    if v == "not" and isinstance(err.validator_value, dict) and "const" in err.validator_value:
+        return f"must not be {err.validator_value['const']!r}"
     if v == "oneOf":
         return f"{_repr(inst)} is not valid here"
     return err.message

@@ -1,0 +1,4 @@
+schema_version: 1
+id: bad
+title: bad input
+cockpit: ../../procedures/cockpits/a320_single_seat.yaml

@@ -1,0 +1,6 @@
+schema_version: 1
+id: bad
+title: bad input
+cockpit: ../../procedures/cockpits/a320_single_seat.yaml
+limits: {max_force_n: 8}
+steps: [{id: a, action: press, component: AUTOBRAKE_LO}]

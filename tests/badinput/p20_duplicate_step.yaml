@@ -1,0 +1,7 @@
+schema_version: 1
+id: bad
+title: bad input
+cockpit: ../../procedures/cockpits/a320_single_seat.yaml
+steps:
+  - {id: a, action: press, component: AUTOBRAKE_LO}
+  - {id: a, action: press, component: AUTOBRAKE_MED}

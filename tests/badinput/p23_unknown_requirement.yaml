@@ -1,0 +1,6 @@
+schema_version: 1
+id: bad
+title: bad input
+cockpit: ../../procedures/cockpits/a320_single_seat.yaml
+requirements: [{id: R1, text: x}]
+steps: [{id: a, action: press, component: AUTOBRAKE_LO, requirement: R2}]

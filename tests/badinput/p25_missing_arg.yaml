@@ -1,0 +1,5 @@
+schema_version: 1
+id: bad
+title: bad input
+cockpit: ../../procedures/cockpits/a320_single_seat.yaml
+steps: [{id: a, action: set, component: FLAP, args: {}}]

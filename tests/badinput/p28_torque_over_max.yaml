@@ -1,0 +1,5 @@
+schema_version: 1
+id: bad
+title: bad input
+cockpit: ../../procedures/cockpits/a320_single_seat.yaml
+steps: [{id: a, action: rotate, component: FCU_ALT, args: {detents: 1, torque_nm: 2.5}}]

@@ -1,0 +1,5 @@
+schema_version: 1
+id: bad
+title: bad input
+cockpit: ../../procedures/cockpits/a320_single_seat.yaml
+steps: [{id: a, action: press, component: AUTOBRAKE_LO, retries: 9}]
