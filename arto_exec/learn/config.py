@@ -36,6 +36,7 @@ COMMON: dict[str, Any] = {
         "pass_floor": 0.90,  # a PASS needs at least this calibrated probability of the commanded class
         "confidence_floor": 0.60,  # any verdict needs at least this
         "ood_quantile": 0.995,  # distance above this quantile of the validation data => out of distribution
+        "max_inconclusive": 0.03,
     },
     "gradcam": "max",
 }

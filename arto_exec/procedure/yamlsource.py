@@ -78,7 +78,11 @@ def parse_yaml(raw: bytes | str, name: str) -> YamlDoc:
             raise InputError(InputProblem(name, line, 0, "(file)", "not valid UTF-8 text")) from None
     else:
         text = raw
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)  # the reader rejects control characters already here
+    except yaml.reader.ReaderError as exc:
+        line = text[: exc.position].count("\n") + 1
+        raise InputError(InputProblem(name, line, 0, "(file)", f"not a YAML text file: {exc.reason}")) from None
     try:
         node = loader.get_single_node()
         doc = YamlDoc(name, None)
@@ -91,6 +95,9 @@ def parse_yaml(raw: bytes | str, name: str) -> YamlDoc:
         line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)
         what = (exc.problem or exc.context or "invalid YAML").strip()
         raise InputError(InputProblem(name, line, col, "(yaml)", f"YAML syntax error: {what}")) from None
+    except yaml.reader.ReaderError as exc:
+        line = text[: exc.position].count("\n") + 1
+        raise InputError(InputProblem(name, line, 0, "(file)", f"not a YAML text file: {exc.reason}")) from None
     except yaml.YAMLError as exc:
         raise InputError(InputProblem(name, 0, 0, "(yaml)", f"YAML error: {exc}")) from None
     except RecursionError:
