@@ -17,6 +17,7 @@ import platform
 import socket
 import subprocess
 import time
+import traceback
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +38,7 @@ from .runlog import RUNLOG_NAME, RunLog, utc_now
 
 UNKNOWN = None  # a component whose state can no longer be trusted (after an INCONCLUSIVE or ERROR step)
 FREE_MOTION_FORCE_N = 30.0  # contact force tolerated during free motion before it counts as a collision
-GRIPPER_OPEN_CYCLES = 400  # 0.8 s for the Hand-E to open fully
+INTERRUPTED = "interrupted by the operator (Ctrl-C)"
 
 
 @dataclass
@@ -70,6 +71,7 @@ class Sequencer:
         self.types: dict[str, ComponentType] = self.plugins.component_types
         self.states: dict[str, Any] = self.procedure.cockpit.initial_states()
         self.unknown_since: dict[str, str] = {}  # component id -> step that made its state unknown
+        self.interrupted = False
 
     # ---- the run ------------------------------------------------------------------------------------------------
     def run(self) -> RunOutcome:
@@ -100,9 +102,11 @@ class Sequencer:
                         res = self._run_step(step, info, log)
                     except KeyboardInterrupt:
                         _stop(self.robot)
-                        res = self._error(step, "interrupted by the operator (Ctrl-C); robot stopped")
-                        aborted, reason = True, "interrupted by the operator (Ctrl-C)"
-                    if res.outcome is Outcome.ERROR and not aborted:
+                        self.interrupted = True
+                        res = self._error(step, INTERRUPTED + "; robot stopped")
+                    if self.interrupted:
+                        aborted, reason = True, INTERRUPTED
+                    elif res.outcome is Outcome.ERROR and not aborted:
                         aborted, reason = True, f"step {step.id} ended in ERROR: {res.cause}"
                 results.append(res)
                 log.write("step_finished", step_id=step.id, result=res.to_dict())
@@ -111,7 +115,7 @@ class Sequencer:
                 self._go_home()
         except KeyboardInterrupt:
             _stop(self.robot)
-            aborted, reason = True, "interrupted by the operator (Ctrl-C)"
+            aborted, reason = True, INTERRUPTED
         except RobotFault as exc:  # connecting or going home
             _stop(self.robot)
             aborted, reason = True, exc.reason
@@ -143,7 +147,7 @@ class Sequencer:
             self.plugins.hook.arto_step_started(run=info, step=step, attempt=attempt)
             log.write("step_started", step_id=step.id, attempt=attempt)
             res = self._attempt(step, comp, ct, state, expected, attempt, log)
-            if res.outcome is not Outcome.INCONCLUSIVE or attempt > step.retries:
+            if res.outcome is not Outcome.INCONCLUSIVE or attempt > step.retries or self.interrupted:
                 res.attempts = earlier
                 break
             earlier.append(res.to_dict())
@@ -207,12 +211,24 @@ class Sequencer:
             return res
         except KeyboardInterrupt:
             _stop(self.robot)
+            self.interrupted = True
             if res.recording is None and len(recorder):
                 self._persist(step, comp, ct, state, attempt, recorder, ctx, res, log, fault,
                               error="interrupted by the operator")
-            raise
+            res.outcome = Outcome.ERROR
+            res.cause = INTERRUPTED + "; robot stopped"
+            res.timings = timings
+            return res
         t_val = time.perf_counter()
-        verdict = self._validate(step, comp, ct, expected, res, log)
+        try:
+            verdict = self._validate(step, comp, ct, expected, res, log)
+        except Exception as exc:  # a validator bug is a software fault of this step, not a crash of the run
+            log.write("software_fault", step_id=step.id, attempt=attempt, error=repr(exc),
+                      traceback=traceback.format_exc())
+            res.outcome = Outcome.ERROR
+            res.cause = f"validator failed: {exc}"
+            res.timings = timings
+            return res
         timings["validation_s"] = time.perf_counter() - t_val
         timings["total_s"] = time.perf_counter() - t_start
         res.timings = timings

@@ -12,7 +12,7 @@ import numpy as np
 from .yamlsource import YamlDoc
 
 DEFAULT_TCP_OFFSET_M = 0.20  # Hand-E (~150 mm flange to fingertip) + 3D-printed finger tool
-DEFAULT_HOME_Q_DEG = (90.0, -90.0, 90.0, -90.0, -90.0, 0.0)
+DEFAULT_HOME_Q_DEG = (-90.0, -90.0, 90.0, -90.0, -90.0, 0.0)  # TCP 0.49 m ahead, tool down
 
 
 def frame_from(normal: Any, x_axis: Any | None) -> np.ndarray:

@@ -1,0 +1,152 @@
+"""Training: 60/20/20 stratified split, class-weighted cross-entropy, safe augmentation, early stopping on the
+validation loss, then temperature scaling, out-of-distribution statistics and thresholds on the validation split.
+Seeded end to end: the same data, configuration and seed give bit-identical weights.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+from torch import nn
+
+from .. import __version__
+from ..recording import Recording
+from ..signals.augment import augment
+from ..signals.scaling import StandardScaler
+from .calibration import expected_calibration_error, fit_temperature, logits_of, nll, softmax
+from .config import branch_specs, preprocess_config, resolve
+from .dataset import commanded_class, prepare, scaleogram_stack, stratified_split, tensors
+from .metrics import evaluation
+from .model_io import TrainedModel
+from .nets import BranchNet, init_weights
+from .ood import Mahalanobis, input_summary
+from .policy import choose_thresholds, decide, resolve_commanded
+
+
+def _augment_batch(xb: np.ndarray, aug: dict[str, Any], noise: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    out = xb.copy()
+    p = float(aug.get("probability", 0.0))
+    for i in range(len(out)):
+        if rng.random() < p:
+            out[i] = augment(out[i], rng, dilation=float(aug["dilation"]), shift=int(aug["shift"]),
+                             noise_std=noise * float(aug["noise"]))
+    return out
+
+
+def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarray, Xv: np.ndarray,
+                Sv: np.ndarray | None, yv: np.ndarray, train_cfg: dict[str, Any], aug: dict[str, Any] | None,
+                noise: np.ndarray, seed: int, log: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
+    """Adam on class-weighted cross-entropy; keeps the weights of the epoch with the lowest validation loss."""
+    counts = np.bincount(y, minlength=net.out.out_features).astype(float)
+    weights = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / np.count_nonzero(counts), 0.0)
+    loss_fn = nn.CrossEntropyLoss(weight=torch.as_tensor(weights, dtype=torch.float32))
+    opt = torch.optim.Adam(net.parameters(), lr=float(train_cfg["lr"]), weight_decay=float(train_cfg["weight_decay"]))
+    rng = np.random.default_rng([seed, 1])
+    xv, sv = tensors(Xv, Sv)
+    yv_t = torch.as_tensor(yv)
+    best, best_state, best_epoch, stale = float("inf"), None, -1, 0
+    batch = int(train_cfg["batch"])
+    history = []
+    for epoch in range(int(train_cfg["epochs"])):
+        net.train()
+        order = rng.permutation(len(X))
+        total = 0.0
+        for i in range(0, len(order), batch):
+            idx = order[i:i + batch]
+            xb = X[idx] if S is not None or not aug else _augment_batch(X[idx], aug, noise, rng)
+            xt, st = tensors(xb, None if S is None else S[idx])
+            opt.zero_grad()
+            loss = loss_fn(net(xt, st), torch.as_tensor(y[idx]))
+            loss.backward()
+            opt.step()
+            total += float(loss) * len(idx)
+        net.eval()
+        with torch.no_grad():
+            vl = float(loss_fn(net(xv, sv), yv_t))
+        history.append((total / len(X), vl))
+        if vl < best - 1e-5:
+            best, best_epoch, stale = vl, epoch, 0
+            best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+        else:
+            stale += 1
+        log(f"epoch {epoch + 1}: train loss {total / len(X):.4f}, validation loss {vl:.4f}")
+        if stale >= int(train_cfg["patience"]):
+            break
+    if best_state is not None:
+        net.load_state_dict(best_state)
+    net.eval()
+    return {"epochs_run": len(history), "best_epoch": best_epoch + 1, "best_validation_loss": best}
+
+
+def train(type_name: str, recs: list[Recording], *, plugin_cfg: dict[str, Any] | None, classes: dict[int, str],
+          arch: str | None = None, seed: int = 0, data_description: dict[str, Any] | None = None,
+          threads: int = 2, log: Callable[[str], None] = lambda s: None,
+          overrides: dict[str, Any] | None = None) -> tuple[TrainedModel, dict[str, Any]]:
+    """Train a validator for ``type_name`` on labelled recordings; returns the model and a training summary."""
+    t_start = time.perf_counter()
+    cfg = resolve(type_name, {**(plugin_cfg or {}), **(overrides or {})}, classes, arch)
+    pcfg = preprocess_config(cfg)
+    n_classes = max(cfg["classes"]) + 1
+    labels = np.array([r.label for r in recs], dtype=int)
+    bad = sorted(set(labels.tolist()) - set(cfg["classes"]))
+    if bad:
+        raise ValueError(f"labels {bad} are not classes of {type_name}: {cfg['classes']}")
+    commanded = np.array([commanded_class(r, cfg["success_classes"]) for r in recs])
+    X, preps = prepare(recs, pcfg, seed)
+    tr, va, te = stratified_split(labels, seed)
+    scaler = StandardScaler.fit(X[tr]) if cfg.get("scaling") == "standard" else StandardScaler.identity(X.shape[1])
+    Xs = scaler.transform(X).astype(np.float32)
+    S = scaleogram_stack(X, cfg)
+    noise = np.median(np.stack([p.noise_std for p in preps]), axis=0) / scaler.std
+    t_prep = time.perf_counter() - t_start
+
+    specs = branch_specs(cfg)
+    prev_threads = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)  # dropout masks draw from the global generator; forked so nothing leaks
+            net = BranchNet(specs, cfg["target_length"], n_classes, dense=tuple(cfg["dense"]),
+                            dropout=float(cfg["dropout"]), scales=int(cfg["scales"]), time_pool=int(cfg["time_pool"]))
+            init_weights(net, torch.Generator().manual_seed(seed))
+            sub = (lambda a, i: None if a is None else a[i])
+            fit = fit_network(net, Xs[tr], sub(S, tr), labels[tr], Xs[va], sub(S, va), labels[va], cfg["training"],
+                              cfg.get("augmentation"), noise.astype(np.float32), seed, log)
+    finally:
+        torch.set_num_threads(prev_threads)
+    t_fit = time.perf_counter() - t_start - t_prep
+
+    xall, sall = tensors(Xs, S)
+    logits, feats = logits_of(net, xall, sall)
+    T = fit_temperature(logits[va], labels[va])
+    probs = softmax(logits, T)
+    ood_f = Mahalanobis.fit(feats[tr], labels[tr])
+    ood_i = Mahalanobis.fit(input_summary(Xs[tr]))
+    fd, idist = ood_f.distance(feats), ood_i.distance(input_summary(Xs))
+    thresholds = choose_thresholds(probs[va], labels[va], commanded[va], fd[va], idist[va], cfg["thresholds"],
+                                   cfg["success_classes"])
+
+    raw = probs.argmax(axis=1)
+    cmd = resolve_commanded(commanded, labels, raw, cfg["success_classes"])
+    pred, _ = decide(probs[te], fd[te], idist[te], cmd[te], thresholds)
+    test = evaluation(labels[te], pred, raw[te], cmd[te], n_classes)
+    calib = {"temperature": T, "nll_before": nll(logits[va], labels[va]), "nll_after": nll(logits[va], labels[va], T),
+             "ece_before": expected_calibration_error(softmax(logits[va]), labels[va]),
+             "ece_after": expected_calibration_error(probs[va], labels[va])}
+    metrics = {"split": "internal test (20 %)", **test, "calibration": calib}
+    timings = {"preprocess_s": t_prep, "fit_s": t_fit, "total_s": time.perf_counter() - t_start}
+    extra = {
+        "version": __version__,
+        "metrics": metrics,
+        "training": {"seed": seed, "split": {"train": len(tr), "validation": len(va), "test": len(te)},
+                     "class_counts": np.bincount(labels, minlength=n_classes).tolist(), **fit,
+                     "timings": timings, "threads": threads},
+        "training_data": data_description or {},
+        "preprocessing": pcfg.to_dict(),
+    }
+    model = TrainedModel(type_name, cfg, specs, net, scaler, T, ood_f, ood_i, thresholds, extra)
+    return model, {"metrics": metrics, "timings": timings, "fit": fit, "parameters": net.parameter_count()}
