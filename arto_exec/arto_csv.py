@@ -3,7 +3,8 @@
 Columns are found by header name: ``Timestamp``, ``Pose_X..Pose_Rz``, ``Force_X..Torque_Z`` are required; joint
 columns (``Q_w1..Q_w3`` = wrist joints 1-3 in the public files, ``Q_b``/``Q_s``/``Q_e`` or ``Q_1..Q_6`` if present)
 fill ``q``, the rest of ``q`` stays zero; ``Y`` (the label) is read from the first data row, where it may be
-written ``1.0``. CRLF or LF line ends. Malformed files raise InputError naming file:line.
+written ``1.0``. CRLF or LF line ends. ``t`` is shifted to start at 0. Malformed files raise InputError naming
+file:line. (Which joints ``Q_w1..Q_w3`` are is inferred from their names: wrist 1-3, ``q[3:6]``.)
 """
 
 from __future__ import annotations

@@ -51,8 +51,9 @@ def arto_report_writers() -> list[Any]:
 def arto_validator(component_type: "ComponentType", model_dir: Any) -> Any:
     """Return the validator for a component type, or None to let the next plugin decide.
 
-    A validator has ``validate(recording, component, step, state) -> arto_exec.runinfo.Verdict`` and ``info()``
-    (provenance for the report: type, version, sha256, metrics). The first non-None result is used.
+    A validator has ``validate(recording, *, component, expected_class, evidence_dir) -> arto_exec.runinfo.Verdict``
+    and ``info()`` (provenance for the report: type, version, sha256, metrics, thresholds). It must abstain
+    (``Verdict.abstain_reason`` set) rather than guess. The first non-None result is used.
     """
 
 

@@ -280,6 +280,9 @@ class Sequencer:
         res.class_label = v.class_label or (ct.classes.get(v.class_index, "") if v.class_index is not None else None)
         res.confidence = v.confidence
         res.evidence = dict(v.evidence)
+        fig = res.evidence.get("figure")
+        if fig:  # the validator names its figure inside evidence_dir; the record wants run-relative paths
+            res.evidence["figure"] = f"evidence/{Path(fig).name}"
         if v.abstain_reason is not None or v.class_index is None:
             res.outcome = Outcome.INCONCLUSIVE
             res.abstain_reason = v.abstain_reason or "no class predicted"

@@ -54,9 +54,12 @@ def commanded_class(rec: Recording, success_classes: list[int]) -> int:
     return int(success_classes[0]) if len(success_classes) == 1 else UNKNOWN_COMMAND
 
 
-def prepare(recs: list[Recording], pcfg: PreprocessConfig, seed: int = 0) -> tuple[np.ndarray, list[Preprocessed]]:
-    """Unscaled inputs (n, C, L); padding noise from one generator per recording (seeded by its index)."""
-    preps = [preprocess(r, pcfg, np.random.default_rng([seed, i])) for i, r in enumerate(recs)]
+def prepare(recs: list[Recording], pcfg: PreprocessConfig, seed: int | None = None
+            ) -> tuple[np.ndarray, list[Preprocessed]]:
+    """Unscaled inputs (n, C, L). Padding noise: with ``seed`` (training) one generator per recording seeded by
+    ``[seed, index]``; without (inference) seed 0 for every recording, so a recording gets the same input whether
+    it is validated alone or in a batch."""
+    preps = [preprocess(r, pcfg, np.random.default_rng(0 if seed is None else [seed, i])) for i, r in enumerate(recs)]
     return np.stack([p.x for p in preps]), preps
 
 

@@ -39,6 +39,7 @@ def write_figure(path: Path, x: np.ndarray, channels: list[str], cams: list[Bran
                       extent=(t[0], t[-1], lo - pad, hi + pad))
         ax.plot(t, y, color="k", lw=0.8)
         ax.set_ylim(lo - pad, hi + pad)
+        ax.set_xlim(t[0], t[-1])
         ax.set_ylabel(f"{name} [{UNITS.get(name[0], '')}]", fontsize=8)
         ax.tick_params(labelsize=7)
         if event:

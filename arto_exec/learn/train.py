@@ -6,7 +6,6 @@ Seeded end to end: the same data, configuration and seed give bit-identical weig
 from __future__ import annotations
 
 import time
-from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -63,7 +62,7 @@ def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarr
             loss = loss_fn(net(xt, st), torch.as_tensor(y[idx]))
             loss.backward()
             opt.step()
-            total += float(loss) * len(idx)
+            total += float(loss.detach()) * len(idx)
         net.eval()
         with torch.no_grad():
             vl = float(loss_fn(net(xv, sv), yv_t))

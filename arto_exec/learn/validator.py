@@ -13,11 +13,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 
 from ..recording import Recording
 from ..runinfo import Verdict
-from ..signals.pipeline import Preprocessed, UnusableRecording
+from ..signals.pipeline import Preprocessed, UnusableRecording, check_recording
 from . import plausibility
 from .calibration import logits_of, softmax
 from .config import preprocess_config
@@ -103,8 +102,6 @@ class ModelValidator:
         if t is not None and t != self.model.type_name:
             return f"recording is of component type {t!r}, this validator is for {self.model.type_name!r}"
         try:
-            from ..signals.pipeline import check_recording
-
             check_recording(rec)
         except UnusableRecording as exc:
             return str(exc)
@@ -174,7 +171,3 @@ def _evidence_name(rec: Recording) -> str:
     digest = hashlib.sha256(np.ascontiguousarray(rec.wrench).tobytes()).hexdigest()[:12]
     return f"rec_{digest}.gradcam.png"
 
-
-def set_inference_threads(n: int = 1) -> None:
-    """Validation is one recording at a time: one thread avoids oversubscribing the 500 Hz machine."""
-    torch.set_num_threads(n)

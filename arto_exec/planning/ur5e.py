@@ -68,6 +68,8 @@ class UR5e:
         self.flange_id = self.model.getFrameId("flange")
         self.q_min = Q_MIN.copy()
         self.q_max = Q_MAX.copy()
+        self._joint_origins = np.array([self.model.jointPlacements[j + 1].homogeneous for j in range(6)])
+        self._tcp_in_joint6 = self.model.frames[self.tcp_id].placement.translation.copy()
 
     def fk(self, q, frame: str = "tcp") -> tuple[np.ndarray, np.ndarray]:
         """Position and rotation matrix of ``frame`` (``tcp`` or ``flange``) in the base frame."""
@@ -91,6 +93,29 @@ class UR5e:
         """Placement of every joint frame (for collision geometry)."""
         pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
         return [self.data.oMi[i] for i in range(1, self.model.njoints)]
+
+    def joint_frames_batch(self, Q) -> np.ndarray:
+        """Homogeneous placements (N, 7, 4, 4) of the universe and the six joint frames for configurations Q (N, 6).
+
+        The same chain as the Pinocchio model (its joint placements, revolute about z), vectorized over N so that
+        resolution and clearance bounds over a whole trajectory cost one numpy pass instead of N Python calls.
+        """
+        Q = np.atleast_2d(np.asarray(Q, float))
+        n = len(Q)
+        out = np.empty((n, 7, 4, 4))
+        out[:, 0] = np.eye(4)
+        c, s = np.cos(Q), np.sin(Q)
+        for j in range(6):
+            rz = np.zeros((n, 4, 4))
+            rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1] = c[:, j], -s[:, j], s[:, j], c[:, j]
+            rz[:, 2, 2] = rz[:, 3, 3] = 1.0
+            out[:, j + 1] = out[:, j] @ self._joint_origins[j] @ rz
+        return out
+
+    def tcp_positions_batch(self, Q) -> np.ndarray:
+        """TCP positions (N, 3) for configurations Q (N, 6)."""
+        F = self.joint_frames_batch(Q)
+        return F[:, 6, :3, :3] @ self._tcp_in_joint6[:3] + F[:, 6, :3, 3]
 
 
 @lru_cache(maxsize=8)

@@ -82,7 +82,10 @@ def compile_run(work_dir: Path, archive_dir: Path, *, plugins: Any, signing_key:
     with archive_lock(archive):
         runs = scan_runs(archive)
         done = next((r for r in runs if r.manifest and r.manifest["run_id"] == record["run_id"]), None)
-        if done is not None:
+        if done is not None:  # archived by a process that died before removing the working folder
+            tip, _ = _chain_tip(archive, runs, [])
+            if tip is not None and read_head(archive)[0] != tip:
+                _write_head(archive, tip)  # it may also have died before writing HEAD
             shutil.rmtree(work_dir)
             return done.path
         _clear_staging(archive)
@@ -133,7 +136,7 @@ def compile_incomplete(archive_dir: Path, *, plugins: Any, signing_key: Path | N
 
 
 def run_folder_name(record: dict[str, Any]) -> str:
-    stamp = _parse_time(record.get("started")) or datetime.now(timezone.utc)
+    stamp = parse_utc(record.get("started")) or datetime.now(timezone.utc)
     return (f"{stamp.strftime('%Y%m%dT%H%M%SZ')}_{safe_name(record['procedure'].get('id'), max_len=48)}_"
             f"{safe_name(record['run_id'], max_len=16)}")
 
@@ -342,7 +345,7 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def _parse_time(text: Any) -> datetime | None:
+def parse_utc(text: Any) -> datetime | None:
     try:
         t = datetime.fromisoformat(str(text))
     except ValueError:

@@ -23,6 +23,7 @@ from .safepath import UnsafePath, relative_inside, resolve_inside
 
 PROCEDURE_COPY = "inputs/procedure.yaml"
 COCKPIT_COPY = "inputs/cockpit.yaml"
+EVIDENCE_DIR = "evidence"
 
 # Worst first: a requirement is only verified when every step of it passed; a definite FAIL outranks a test that
 # could not be made.
@@ -280,8 +281,12 @@ def _evidence(work_dir, value, files, sid, problems):
     try:
         name = relative_inside(work_dir, value)
     except UnsafePath as exc:
-        problems.append(f"step {sid}: evidence file {exc}; not archived")
-        return None
+        try:  # validators name their figures relative to the evidence folder they were given
+            name = relative_inside(work_dir / EVIDENCE_DIR, value)
+            name = f"{EVIDENCE_DIR}/{name}"
+        except UnsafePath:
+            problems.append(f"step {sid}: evidence file {exc}; not archived")
+            return None
     if not any(f["file"] == name for f in files):
         files.append({"file": name, "sha256": sha256_file(work_dir / name)})
     return name

@@ -78,7 +78,9 @@ def sign(key: Ed25519PrivateKey, data: bytes) -> bytes:
 def check_signature(raw_public_key: bytes, signature_file: bytes, data: bytes) -> str | None:
     """None when the signature is valid, else what is wrong with it."""
     try:
-        sig = base64.b64decode(signature_file.strip(), validate=True)
+        sig = base64.b64decode(signature_file.removesuffix(b"\n"), validate=True)
+        if base64.b64encode(sig) + b"\n" != signature_file:  # one exact form: the file itself is not hashed
+            raise ValueError("not the single base64 line a signature file holds")
         Ed25519PublicKey.from_public_bytes(raw_public_key).verify(sig, data)
     except InvalidSignature:
         return "signature does not match the MANIFEST (forged, or the MANIFEST was changed)"

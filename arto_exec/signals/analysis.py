@@ -13,12 +13,12 @@ import numpy as np
 
 
 def energy_ranking(X: np.ndarray, names: list[str]) -> list[tuple[str, float]]:
-    """Channels by mean energy of the (per-channel standardised across the data set) mean-removed signal,
-    as a fraction of the total. X (n, C, L) in physical units; a channel that never moves has ~0."""
+    """Channels by energy, as a share of the total: the mean-removed signal's power over its sample-to-sample
+    (noise) power, so N, N m and m compare and a channel that only carries sensor noise ranks last."""
     Xc = X - X.mean(axis=2, keepdims=True)
-    e = (Xc**2).mean(axis=(0, 2))
-    scale = np.abs(X).max(axis=(0, 2))
-    e = e / np.where(scale > 0, scale**2, 1.0)  # unit-free: N and m are not comparable otherwise
+    power = (Xc**2).mean(axis=(0, 2))
+    noise = (np.diff(X, axis=2) ** 2).mean(axis=(0, 2)) / 2
+    e = power / np.maximum(noise, 1e-30)
     e = e / e.sum() if e.sum() > 0 else e
     return sorted(zip(names, e.tolist()), key=lambda t: -t[1])
 

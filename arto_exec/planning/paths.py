@@ -1,0 +1,211 @@
+"""Checking resolution, joint-space edges, the sampled-trajectory re-check, RRT-Connect and shortcutting.
+
+Resolution: consecutive checked configurations differ by at most 1 deg on every joint and no point of the robot
+(the TCP included) moves more than 5 mm between them. The displacement bound (cover-sphere centre travel plus
+sphere radius times link rotation) is measured on a pre-sampling at 1 deg and each interval is subdivided in
+proportion to joint travel; over 1 deg a point's path is a circular arc to within 1e-4 of its chord, so the 5 %
+slack below covers it. With at most 5 mm between checks, no point is more than 2.5 mm from a checked position, so a
+path that passes the 10 mm margin keeps at least 7.5 mm of real clearance everywhere in between.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .collision import Checker, CollisionWorld
+
+RES_JOINT_RAD = np.deg2rad(1.0)
+RES_DISPLACEMENT_M = 0.005
+RES_SLACK = 0.95
+RRT_STEP_RAD = 0.4  # longest tree edge (largest joint change)
+RRT_MAX_NODES = 4000
+SHORTCUT_TRIES = 24
+
+
+def _subdivide(s0: np.ndarray, parts: np.ndarray) -> np.ndarray:
+    """Parameters splitting each interval [s0[k], s0[k+1]] into parts[k] equal pieces, end included."""
+    starts = np.repeat(s0[:-1], parts)
+    width = np.repeat(np.diff(s0) / parts, parts)
+    offset = np.arange(parts.sum()) - np.repeat(np.cumsum(parts) - parts, parts)
+    return np.concatenate([starts + width * offset, s0[-1:]])
+
+
+def resolution_weights(world: CollisionWorld, Q: np.ndarray) -> np.ndarray:
+    """Per interval of Q (N, 6), how many resolution steps it spans (1.0 = exactly at the resolution)."""
+    disp = world.displacement_bound(Q) / (RES_DISPLACEMENT_M * RES_SLACK)
+    joint = np.max(np.abs(np.diff(Q, axis=0)), axis=1) / RES_JOINT_RAD
+    return np.maximum(disp, joint)
+
+
+def edge_configurations(world: CollisionWorld, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """The configurations of the straight joint-space edge qa -> qb that are checked (both ends included)."""
+    d = qb - qa
+    n0 = max(1, int(np.ceil(np.max(np.abs(d)) / RES_JOINT_RAD)))
+    s0 = np.linspace(0.0, 1.0, n0 + 1)
+    parts = np.maximum(1, np.ceil(resolution_weights(world, qa + s0[:, None] * d)).astype(int))
+    return qa + _subdivide(s0, parts)[:, None] * d
+
+
+def bisection_order(n: int) -> np.ndarray:
+    """0..n-1 with the ends first, then midpoints of ever finer halvings: collisions are found early."""
+    if n <= 2:
+        return np.arange(n)
+    order = [0, n - 1]
+    seen = np.zeros(n, bool)
+    seen[[0, n - 1]] = True
+    step = n - 1
+    while step > 1:
+        half = step / 2
+        mids = np.unique(np.round(np.arange(half, n - 1, step)).astype(int))
+        new = mids[~seen[mids]]
+        seen[new] = True
+        order += new.tolist()
+        step = half
+    rest = np.flatnonzero(~seen)
+    return np.array(order + rest.tolist())
+
+
+def sample_selection(world: CollisionWorld, q: np.ndarray) -> np.ndarray:
+    """Indices of the 2 ms samples q (N, 6) that are checked: consecutive ones within the resolution.
+
+    The bound is measured between samples about 1 deg apart and spread over the samples in between in proportion
+    to their joint travel; every sample is selected where one sample alone spans the resolution.
+    """
+    n = len(q)
+    if n <= 2:
+        return np.arange(n)
+    step = np.max(np.abs(np.diff(q, axis=0)), axis=1)
+    travel = np.concatenate([[0.0], np.cumsum(step)])
+    marks = np.unique(np.concatenate([[0], np.searchsorted(travel, np.arange(RES_JOINT_RAD, travel[-1],
+                                                                             RES_JOINT_RAD)), [n - 1]]))
+    w_coarse = resolution_weights(world, q[marks])
+    span = np.maximum(travel[marks[1:]] - travel[marks[:-1]], 1e-15)
+    interval = np.searchsorted(marks, np.arange(n - 1), side="right") - 1
+    w = w_coarse[interval] * step / span[interval]
+    W = np.concatenate([[0.0], np.cumsum(w)])
+    w_max = float(w.max()) if len(w) else 0.0
+    if w_max >= 1.0:  # a single sample spans the resolution: check them all
+        return np.arange(n)
+    targets = np.arange(0.0, W[-1], 1.0 - w_max)
+    picked = np.searchsorted(W, targets, side="right") - 1
+    return np.unique(np.concatenate([picked, [n - 1]]))
+
+
+@dataclass
+class EdgeChecker:
+    """Edge checks against one checker, with counters for the benchmark."""
+
+    world: CollisionWorld
+    checker: Checker
+    edges: int = 0
+    configurations: int = 0
+    hit: tuple[str, str] | None = field(default=None)
+
+    def free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
+        Q = edge_configurations(self.world, qa, qb)
+        self.edges += 1
+        self.configurations += len(Q)
+        order = bisection_order(len(Q))
+        k = self.checker.first_collision(Q[order])
+        if k >= 0 and self.hit is None:
+            bodies = self.checker.collisions_at(Q[order[k]])
+            self.hit = bodies[0] if bodies else None
+        return k < 0
+
+
+class _Tree:
+    def __init__(self, root: np.ndarray, capacity: int) -> None:
+        self.nodes = np.empty((capacity, 6))
+        self.parent = np.full(capacity, -1, dtype=int)
+        self.nodes[0] = root
+        self.size = 1
+
+    def nearest(self, q: np.ndarray) -> int:
+        d = self.nodes[: self.size] - q
+        return int(np.argmin(np.einsum("ij,ij->i", d, d)))
+
+    def add(self, q: np.ndarray, parent: int) -> int:
+        self.nodes[self.size] = q
+        self.parent[self.size] = parent
+        self.size += 1
+        return self.size - 1
+
+    def branch(self, i: int) -> list[np.ndarray]:
+        out = []
+        while i >= 0:
+            out.append(self.nodes[i])
+            i = self.parent[i]
+        return out
+
+
+def _steer(q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
+    d = q_to - q_from
+    m = np.max(np.abs(d))
+    return q_to.copy() if m <= RRT_STEP_RAD else q_from + d * (RRT_STEP_RAD / m)
+
+
+def rrt_connect(edges: EdgeChecker, qa: np.ndarray, qb: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                rng: np.random.Generator, max_nodes: int = RRT_MAX_NODES) -> list[np.ndarray] | None:
+    """Bidirectional RRT-Connect (Kuffner & LaValle 2000) in the joint box [lo, hi]; None when it gives up."""
+    trees = (_Tree(qa, max_nodes + 1), _Tree(qb, max_nodes + 1))
+    a, b = 0, 1
+    while trees[0].size + trees[1].size < max_nodes:
+        q_rand = rng.uniform(lo, hi)
+        ta, tb = trees[a], trees[b]
+        i = ta.nearest(q_rand)
+        q_new = _steer(ta.nodes[i], q_rand)
+        if not edges.free(ta.nodes[i], q_new):
+            a, b = b, a
+            continue
+        i_new = ta.add(q_new, i)
+        j = tb.nearest(q_new)  # connect: grow the other tree straight at q_new until it arrives or is blocked
+        while True:
+            q_next = _steer(tb.nodes[j], q_new)
+            if not edges.free(tb.nodes[j], q_next):
+                break
+            j = tb.add(q_next, j)
+            if np.max(np.abs(q_next - q_new)) < 1e-12:
+                path_a, path_b = ta.branch(i_new)[::-1], tb.branch(j)[1:]
+                path = path_a + path_b
+                return path if a == 0 else path[::-1]
+            if tb.size >= max_nodes:
+                return None
+        a, b = b, a
+    return None
+
+
+def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generator,
+             tries: int = SHORTCUT_TRIES) -> list[np.ndarray]:
+    """Greedy shortcutting (farthest visible vertex first), then random shortcuts between points on the path."""
+    path = [np.asarray(q, float) for q in path]
+    out = [path[0]]
+    i = 0
+    while i < len(path) - 1:
+        j = len(path) - 1
+        while j > i + 1 and not edges.free(path[i], path[j]):
+            j -= 1
+        out.append(path[j])
+        i = j
+    path = out
+    for _ in range(tries):
+        if len(path) < 3:
+            break
+        seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        u, v = np.sort(rng.uniform(0.0, cum[-1], 2))
+        ku = min(int(np.searchsorted(cum, u, side="right")) - 1, len(path) - 2)
+        kv = min(int(np.searchsorted(cum, v, side="right")) - 1, len(path) - 2)
+        if ku == kv:
+            continue
+        qu = path[ku] + (path[ku + 1] - path[ku]) * ((u - cum[ku]) / max(seg[ku], 1e-15))
+        qv = path[kv] + (path[kv + 1] - path[kv]) * ((v - cum[kv]) / max(seg[kv], 1e-15))
+        if edges.free(qu, qv):
+            path = path[: ku + 1] + [qu, qv] + path[kv + 1:]
+    return path
+
+
+def path_length(path: np.ndarray) -> float:
+    path = np.atleast_2d(path)
+    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0.0

@@ -1,0 +1,106 @@
+"""The simulated UR5e arm: the planner's Pinocchio model, joint tracking of servo targets, TCP twist tracking.
+
+Tracking figures are modelled, not fitted (the real recordings hold force-mode actions only):
+- ``servoJ``: critically damped second-order tracking with natural frequency sqrt(gain) (gain 300 -> 17 rad/s) and
+  velocity feed-forward of the target, the feed-forward smoothed over the lookahead time: a lag of a few cycles on
+  a smooth stream, more on a jerky one, like the real controller.
+- force mode / stop: the joints follow the commanded TCP twist with a first-order lag (the joint servo bandwidth)
+  and the UR5e joint speed limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ...planning.ur5e import QD_MAX, shared_model
+
+TWIST_LAG_S = 0.008  # joint-servo lag of the actual TCP twist behind the force-mode command
+STOP_TIME_S = 0.03  # deceleration time constant of servo_stop / force_mode_stop / protective stop
+JINV_REFRESH = 8  # cycles between Jacobian inversions (the arm moves < 0.1 mrad meanwhile)
+DLS_LAMBDA = 1e-3  # damped least squares near singularities
+
+
+class Arm:
+    def __init__(self, q0, tcp_offset_m: float = 0.20) -> None:
+        self.ur = shared_model(float(tcp_offset_m))
+        self.model = self.ur.model
+        self.data = self.model.createData()
+        self.fid = self.ur.tcp_id
+        self.q = np.array(q0, dtype=float)
+        self.qd = np.zeros(6)
+        self.twist = np.zeros(6)  # actual TCP twist (base frame), force-mode tracking state
+        self._servo_prev: np.ndarray | None = None
+        self._servo_vff = np.zeros(6)
+        self._jinv = np.eye(6)
+        self._jinv_age = JINV_REFRESH
+        self.p = np.zeros(3)
+        self.R = np.eye(3)
+        self.update()
+
+    # ---- kinematics ------------------------------------------------------------------------------------------
+    def update(self) -> None:
+        """Forward kinematics of the current q (pose of the TCP)."""
+        pin.framesForwardKinematics(self.model, self.data, self.q)
+        M = self.data.oMf[self.fid]
+        self.p = M.translation.copy()
+        self.R = M.rotation.copy()
+
+    def pose(self) -> np.ndarray:
+        return np.concatenate([self.p, pin.log3(self.R)])
+
+    def _refresh_jinv(self) -> None:
+        pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = pin.getFrameJacobian(self.model, self.data, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        self._jinv = J.T @ np.linalg.inv(J @ J.T + DLS_LAMBDA**2 * np.eye(6))
+        self._jinv_age = 0
+
+    def jacobian_condition(self) -> float:
+        pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = pin.getFrameJacobian(self.model, self.data, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        s = np.linalg.svd(J, compute_uv=False)
+        return float(s[-1] / s[0])
+
+    # ---- motion ----------------------------------------------------------------------------------------------
+    def _integrate(self, qd: np.ndarray, dt: float) -> None:
+        peak = float(np.max(np.abs(qd) / QD_MAX))
+        if peak > 1.0:
+            qd = qd / peak
+        self.qd = qd
+        self.q = self.q + qd * dt
+        self.update()
+
+    def step_twist(self, twist_cmd: np.ndarray, dt: float) -> None:
+        """Follow a commanded TCP twist [v, w] (base frame, about the TCP)."""
+        self.twist += (twist_cmd - self.twist) * (dt / (TWIST_LAG_S + dt))
+        if self._jinv_age >= JINV_REFRESH:
+            self._refresh_jinv()
+        self._jinv_age += 1
+        self._integrate(self._jinv @ self.twist, dt)
+        self._servo_prev = None
+
+    def step_servo(self, q_target: np.ndarray, lookahead: float, gain: float, dt: float) -> None:
+        if self._servo_prev is None:
+            self._servo_prev = q_target.copy()
+            self._servo_vff[:] = 0.0
+        v_target = (q_target - self._servo_prev) / dt
+        self._servo_prev = q_target.copy()
+        a = dt / (max(lookahead, dt) * 0.5 + dt)
+        self._servo_vff += (v_target - self._servo_vff) * a
+        w = math.sqrt(max(gain, 1.0))
+        acc = w * w * (q_target - self.q) + 2.0 * w * (self._servo_vff - self.qd)
+        self._integrate(self.qd + acc * dt, dt)
+        self.twist[:] = 0.0
+
+    def step_stop(self, dt: float) -> None:
+        """Decelerate to rest and hold (servo_stop, force_mode_stop, protective stop, idle)."""
+        if not self.qd.any():
+            return
+        qd = self.qd * math.exp(-dt / STOP_TIME_S)
+        if float(np.max(np.abs(qd))) < 1e-7:
+            qd = np.zeros(6)
+        self.twist[:] = 0.0
+        self._servo_prev = None
+        self._integrate(qd, dt)

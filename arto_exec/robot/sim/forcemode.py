@@ -1,0 +1,173 @@
+"""UR force mode as the controller behaves: an admittance on the compliant axes, pose hold on the others.
+
+On each compliant axis of the task frame the TCP velocity obeys ``dv/dt = gain * K * (w_target - w_applied) - C * v``
+(``w_applied`` = what the tool exerts on the environment, the controller's view of the F/T sensor, delayed) and is
+clipped at the axis' speed limit. ``C`` grows with ``forceModeSetDamping`` (0: the TCP keeps its speed, 1: it stops
+at once), ``gain`` is ``forceModeSetGainScaling``. With the controller's delay and the arm's lag, stiff contact
+(a button's hard bottom, a lever at its stop) makes the loop ring at a few Hz, as in the paper's Fig. 2a and in the
+real LDG recording (Fy rings at 3.7 Hz, ``LDG/LDG_DOWN__LDG_DownNEW_2500_n144.csv`` samples 1000-2350).
+Non-compliant axes hold the pose they had when they became non-compliant.
+
+Calibration (real files in ``../shared/data/arto_real/``), at the default damping 0.005 and gain scaling 1:
+- free-space speed per newton of wrench error: ``BUTTON/ATC_5__Butt_2N_800_n10.csv`` approaches at ~3 mm/s under
+  2 N (1.5 mm/s/N), ``BUTTON/AUTOBRAKE__Butt_10N_1000_n82.csv`` at ~12.5 mm/s under 10 N (1.25 mm/s/N);
+- the approach accelerates with a time constant of ~0.12 s (AUTOBRAKE 10N, first 0.3 s of the TCP z motion).
+The rotational admittance and the damping map away from 0.005 are assumptions (no real data), documented below.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+FREE_SPEED_PER_N = 1.4e-3  # m/s per N at the default damping
+FREE_SPEED_PER_NM = 1.2  # rad/s per N m at the default damping (assumption)
+DEFAULT_DAMPING = 0.005
+C_MIN = 5.0  # 1/s at damping 0: a little dissipation remains (assumption)
+C_SLOPE = 667.0  # 1/s per unit damping: C(0.005) = 8.3/s (tau 0.12 s, fitted), C(1) = 672/s (stops in 1.5 ms)
+HOLD_GAIN = 20.0  # 1/s: correction of drift on the non-compliant translational axes
+CONTROL_DELAY_CYCLES = (3, 6)  # the controller's view of the wrench lags by 6-12 ms (assumption, sets Fig. 2a)
+
+
+def damping_rate(damping: float) -> float:
+    return C_MIN + C_SLOPE * float(damping)
+
+
+def rotvec_matrix(rx: float, ry: float, rz: float) -> tuple[float, ...]:
+    """Row-major rotation matrix of a rotation vector (Rodrigues), as 9 floats."""
+    th = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if th < 1e-12:
+        return (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    kx, ky, kz = rx / th, ry / th, rz / th
+    c, s = math.cos(th), math.sin(th)
+    v = 1.0 - c
+    return (c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s,
+            ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s,
+            kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v)
+
+
+class ForceMode:
+    """One force-mode controller. The robot feeds it the commands and, each cycle, the wrench it measures."""
+
+    def __init__(self, rng: np.random.Generator | None = None, *, delay_cycles: int | None = None,
+                 estimate_gain: float = 1.0, estimate_offset: np.ndarray | None = None) -> None:
+        if delay_cycles is None:
+            delay_cycles = int(rng.integers(CONTROL_DELAY_CYCLES[0], CONTROL_DELAY_CYCLES[1] + 1)) if rng else 4
+        self.delay_cycles = int(delay_cycles)
+        # the controller regulates on its own wrench estimate: F/T gain error and offset (force accuracy ~4 N)
+        self.estimate_gain = float(estimate_gain)
+        self.estimate_offset = [0.0] * 6 if estimate_offset is None else [float(v) for v in estimate_offset]
+        self.damping = DEFAULT_DAMPING
+        self.gain_scaling = 1.0
+        self.active = False
+        self.force_cap: float | None = None  # fault: the controller delivers at most this force per axis
+        # fault: axis -> extra travel [m or rad] the controller keeps driving after the program stops pushing on it
+        self.late_stop: dict[int, float] = {}
+        self._late: dict[int, list] = {}  # axis -> [wrench, limit, travelled] while overrunning
+        self._delay: deque = deque(maxlen=self.delay_cycles + 1)
+        self._v = [0.0] * 6
+        self._frame_key: tuple | None = None
+        self._o = (0.0, 0.0, 0.0)
+        self._R = rotvec_matrix(0.0, 0.0, 0.0)
+        self._cmd = ((0,) * 6, [0.0] * 6, [0.0] * 6)  # the program's (selection, wrench, limits)
+        self._eff_sel: tuple = (0,) * 6
+        self._ref = [0.0] * 3
+
+    # ---- commands --------------------------------------------------------------------------------------------
+    def command(self, task_frame, selection, wrench, limits) -> None:
+        key = tuple(float(v) for v in task_frame)
+        if key != self._frame_key:
+            self._frame_key = key
+            self._o = key[:3]
+            self._R = rotvec_matrix(*key[3:6])
+            self._eff_sel = None  # recapture the hold reference in the new frame
+        sel = tuple(1 if s else 0 for s in selection)
+        wrench = [float(v) for v in wrench]
+        if self.force_cap is not None:
+            cap = self.force_cap
+            for i in range(3):
+                if abs(wrench[i]) > cap:
+                    wrench[i] = math.copysign(cap, wrench[i])
+        limits = [abs(float(v)) for v in limits]
+        if not self.active:
+            self._v = [0.0] * 6
+            self._eff_sel = None
+            self._late.clear()
+        elif self.late_stop:
+            psel, pw, plim = self._cmd
+            for axis in self.late_stop:
+                was = psel[axis] and pw[axis] != 0.0
+                now = sel[axis] and wrench[axis] != 0.0
+                if was and not now and axis not in self._late:
+                    self._late[axis] = [pw[axis], plim[axis], 0.0]
+        self._cmd = (sel, wrench, limits)
+        self.active = True
+
+    def stop(self) -> None:
+        self.active = False
+        self._v = [0.0] * 6
+        self._late.clear()
+
+    # ---- the control law -------------------------------------------------------------------------------------
+    def twist(self, p: np.ndarray, w_true: list, dt: float) -> np.ndarray:
+        """Commanded TCP twist (base frame) for this cycle, from the wrench measured ``delay`` cycles ago."""
+        g, eo = self.estimate_gain, self.estimate_offset
+        self._delay.append([w * g + o for w, o in zip(w_true, eo)])
+        fx, fy, fz, tx, ty, tz = self._delay[0]
+        R = self._R
+        ox, oy, oz = self._o
+        px, py, pz = p.tolist()
+        dx, dy, dz = px - ox, py - oy, pz - oz
+        # torque about the task origin: T + (p - o) x F
+        tx += dy * fz - dz * fy
+        ty += dz * fx - dx * fz
+        tz += dx * fy - dy * fx
+        # task-frame coordinates (R^T * base); the applied wrench is minus the reaction the sensor reports
+        x = (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz, R[2] * dx + R[5] * dy + R[8] * dz)
+        app = (-(R[0] * fx + R[3] * fy + R[6] * fz), -(R[1] * fx + R[4] * fy + R[7] * fz),
+               -(R[2] * fx + R[5] * fy + R[8] * fz), -(R[0] * tx + R[3] * ty + R[6] * tz),
+               -(R[1] * tx + R[4] * ty + R[7] * tz), -(R[2] * tx + R[5] * ty + R[8] * tz))
+        sel, wr, lim = self._cmd
+        if self._late:
+            sel, wr, lim = list(sel), list(wr), list(lim)
+            for axis, (w, li, _) in self._late.items():
+                sel[axis], wr[axis], lim[axis] = 1, w, li
+            sel = tuple(sel)
+        if sel != self._eff_sel:
+            self._ref = list(x)  # the axes that turn non-compliant hold where they are now
+            self._eff_sel = sel
+        c = damping_rate(self.damping)
+        kf = FREE_SPEED_PER_N * damping_rate(DEFAULT_DAMPING) * self.gain_scaling
+        kt = FREE_SPEED_PER_NM * damping_rate(DEFAULT_DAMPING) * self.gain_scaling
+        v = self._v
+        den = 1.0 + dt * c
+        for i in range(6):
+            if sel[i]:
+                vi = (v[i] + dt * (kf if i < 3 else kt) * (wr[i] - app[i])) / den
+                li = lim[i]
+                if vi > li:
+                    vi = li
+                elif vi < -li:
+                    vi = -li
+                v[i] = vi
+            elif i < 3:
+                v[i] = HOLD_GAIN * (self._ref[i] - x[i])
+            else:
+                v[i] = 0.0
+        if self._late:
+            for axis in list(self._late):
+                entry = self._late[axis]
+                entry[2] += abs(v[axis]) * dt
+                if entry[2] >= self.late_stop[axis]:
+                    del self._late[axis]
+        vx, vy, vz, wx, wy, wz = v
+        return np.array((R[0] * vx + R[1] * vy + R[2] * vz, R[3] * vx + R[4] * vy + R[5] * vz,
+                         R[6] * vx + R[7] * vy + R[8] * vz, R[0] * wx + R[1] * wy + R[2] * wz,
+                         R[3] * wx + R[4] * wy + R[5] * wz, R[6] * wx + R[7] * wy + R[8] * wz))
+
+    def describe(self) -> dict:
+        return {"delay_cycles": self.delay_cycles, "estimate_gain": self.estimate_gain,
+                "estimate_offset": list(self.estimate_offset), "damping": self.damping,
+                "gain_scaling": self.gain_scaling}

@@ -1,0 +1,115 @@
+"""Force-mode motion primitives shared by the built-in actuation programs.
+
+They use only the ``ActuationContext`` and the ``Robot`` protocol, so the same program runs on the simulator and on
+the real UR5e. Everything is expressed in the component frame (x along the control's travel, z out of the panel):
+``pos`` is the TCP displacement since the program started, ``reaction`` the force the control pushes back with
+(the F/T reading, which is the reaction on the tool, projected on the component axes).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from arto_exec.robot.protocol import FORCE_MODE_FRAME_AS_GIVEN
+
+DAMPING = 0.005  # the controller default (the real recordings were made with it)
+GAIN_SCALING = 1.0
+ROT_LIMIT = 0.05  # rad of allowed deviation on non-compliant rotation axes
+DEV_LIMIT = 0.005  # m of allowed deviation on non-compliant translation axes
+SETTLE_CYCLES = 15  # cycles recorded after force mode stops, while the arm comes to rest
+
+
+class Program:
+    def __init__(self, ctx: Any, *, damping: float = DAMPING, gain_scaling: float = GAIN_SCALING) -> None:
+        self.ctx = ctx
+        self.robot = ctx.robot
+        comp = ctx.component
+        self.frame = [float(v) for v in ctx.task_frame]
+        R = comp.rotation
+        self._axes = tuple(float(v) for v in R.T.reshape(-1))  # rows: x, y, z axes of the component (base frame)
+        s = ctx.last if ctx.last is not None else self.robot.state()
+        self.s = s
+        self.p0 = [float(v) for v in s.tcp_pose[:3]]
+        self.q0 = [float(v) for v in s.q]
+        self.k = 0
+        self._turn_sign = -1.0 if self._tool_z_dot_normal() < 0 else 1.0
+        self.robot.force_mode_set_damping(damping)
+        self.robot.force_mode_set_gain_scaling(gain_scaling)
+
+    # ---- reading ---------------------------------------------------------------------------------------------
+    def pos(self, s: Any = None) -> tuple[float, float, float]:
+        s = self.s if s is None else s
+        p = s.tcp_pose
+        dx, dy, dz = float(p[0]) - self.p0[0], float(p[1]) - self.p0[1], float(p[2]) - self.p0[2]
+        a = self._axes
+        return (a[0] * dx + a[1] * dy + a[2] * dz, a[3] * dx + a[4] * dy + a[5] * dz,
+                a[6] * dx + a[7] * dy + a[8] * dz)
+
+    def reaction(self, s: Any = None) -> tuple[float, float, float]:
+        s = self.s if s is None else s
+        w = s.tcp_force
+        fx, fy, fz = float(w[0]), float(w[1]), float(w[2])
+        a = self._axes
+        return (a[0] * fx + a[1] * fy + a[2] * fz, a[3] * fx + a[4] * fy + a[5] * fz,
+                a[6] * fx + a[7] * fy + a[8] * fz)
+
+    def reaction_torque_z(self, s: Any = None) -> float:
+        s = self.s if s is None else s
+        w = s.tcp_force
+        a = self._axes
+        return a[6] * float(w[3]) + a[7] * float(w[4]) + a[8] * float(w[5])
+
+    def turned(self, s: Any = None) -> float:
+        """Rotation of the tool about the component normal since the start [rad] (positive = counter-clockwise
+        about +z). The TCP lies on the wrist-3 axis, pointing into the panel, so it is minus the wrist-3 travel."""
+        s = self.s if s is None else s
+        return self._turn_sign * (float(s.q[5]) - self.q0[5])
+
+    def _tool_z_dot_normal(self) -> float:
+        rx, ry, rz = (float(v) for v in self.s.tcp_pose[3:6])
+        th = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if th < 1e-12:
+            zx, zy, zz = 0.0, 0.0, 1.0
+        else:
+            kx, ky, kz = rx / th, ry / th, rz / th
+            c, sn = math.cos(th), math.sin(th)
+            zx, zy, zz = kx * kz * (1 - c) + ky * sn, ky * kz * (1 - c) - kx * sn, c + kz * kz * (1 - c)
+        a = self._axes
+        return zx * a[6] + zy * a[7] + zz * a[8]
+
+    # ---- commanding ------------------------------------------------------------------------------------------
+    def cycle(self, selection, wrench, limits) -> Any:
+        """One 500 Hz cycle in force mode (component frame)."""
+        self.robot.force_mode(self.frame, selection, wrench, FORCE_MODE_FRAME_AS_GIVEN, limits)
+        self.s = self.ctx.cycle()
+        self.k += 1
+        return self.s
+
+    def hold(self, cycles: int) -> Any:
+        """Hold the pose in force mode (no compliant axis) for some cycles."""
+        sel, w, lim = (0, 0, 0, 0, 0, 0), [0.0] * 6, [DEV_LIMIT] * 3 + [ROT_LIMIT] * 3
+        for _ in range(cycles):
+            self.cycle(sel, w, lim)
+        return self.s
+
+    def finish(self, settle: int = SETTLE_CYCLES) -> None:
+        """Force mode off and a few recorded cycles while the arm comes to rest."""
+        self.robot.force_mode_stop()
+        for _ in range(settle):
+            self.s = self.ctx.cycle()
+            self.k += 1
+
+    def note(self, **facts: Any) -> None:
+        self.ctx.notes.update(facts)
+
+
+def limits(speed_xyz=(0.0, 0.0, 0.0), speed_rot=(0.0, 0.0, 0.0), selection=(0, 0, 0, 0, 0, 0)) -> list[float]:
+    """Force-mode limits: speed on the compliant axes, allowed deviation on the others."""
+    out = []
+    for i in range(6):
+        if selection[i]:
+            out.append(float((speed_xyz + speed_rot)[i]))
+        else:
+            out.append(DEV_LIMIT if i < 3 else ROT_LIMIT)
+    return out
