@@ -36,6 +36,7 @@ class ActuationContext:
     max_cycles: int = int(MAX_ACTION_S / 0.002)
     last: RobotState | None = None
     notes: dict[str, Any] = field(default_factory=dict)  # program facts for the metadata (e.g. peak force)
+    _t0: Any = None
 
     @property
     def task_frame(self) -> np.ndarray:
@@ -43,19 +44,24 @@ class ActuationContext:
         return pose_from_frame(self.component.contact_point(self.state), self.component.rotation)
 
     def cycle(self) -> RobotState:
+        """End this 2 ms period (the command of this cycle is already sent), read, record, supervise."""
         if len(self.recorder) >= self.max_cycles:
             raise RobotFault(f"actuation of {self.component.id} did not finish within {MAX_ACTION_S:g} s",
                              code="timeout")
-        t0 = self.robot.init_period()
+        # The next period starts as soon as this one is read, so the program's own computing time lies inside
+        # the period instead of stretching it (ur_rtde initPeriod/waitPeriod semantics).
+        t0 = self._t0 if self._t0 is not None else self.robot.init_period()
         self.robot.wait_period(t0)
         s = self.robot.state()
+        self._t0 = self.robot.init_period()
         self.recorder.add(s.t, s.tcp_pose, s.tcp_force, s.q)
         self.last = s
         self.supervisor.check(s)
         return s
 
-    def force_mode(self, selection, wrench_local, limits, damping: float = 0.005, gain_scaling: float = 1.0) -> None:
-        """Force mode in the component frame (type 2: frame as given)."""
+    def force_mode(self, selection, wrench_local, limits) -> None:
+        """Force mode in the component frame (type 2: frame as given). Damping and gain scaling are the program's
+        to set (``robot.force_mode_set_damping`` / ``force_mode_set_gain_scaling``) before the first call."""
         self.robot.force_mode(self.task_frame, list(selection), list(wrench_local), FORCE_MODE_FRAME_AS_GIVEN,
                               list(limits))
 

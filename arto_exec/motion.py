@@ -15,23 +15,27 @@ SETTLE_CYCLES = 50  # hold the last target for 100 ms so the arm is at rest befo
 
 
 def stream_trajectory(robot: Robot, q_samples: np.ndarray, supervisor: Supervisor, *,
-                      lookahead: float = SERVO_LOOKAHEAD_S, gain: float = SERVO_GAIN,
+                      lookahead: float | None = None, gain: float | None = None,
                       settle_cycles: int = SETTLE_CYCLES) -> dict[str, Any]:
     """Send every sample of ``q_samples`` (N, 6) with ``servo_j``; return tracking-error statistics.
 
-    The caller stops the robot on any exception (RobotFault from the backend or the supervisor).
+    Lookahead and gain default to the robot's station settings where it has them. The caller stops the robot on
+    any exception (RobotFault from the backend or the supervisor).
     """
+    lookahead = getattr(robot, "servo_lookahead_s", SERVO_LOOKAHEAD_S) if lookahead is None else lookahead
+    gain = getattr(robot, "servo_gain", SERVO_GAIN) if gain is None else gain
     q_samples = np.asarray(q_samples, dtype=float)
     n = len(q_samples)
     err_max = 0.0
     err_sum = 0.0
     total = n + settle_cycles
+    t0 = robot.init_period()
     for k in range(total):
         target = q_samples[min(k, n - 1)]
-        t0 = robot.init_period()
         robot.servo_j(target, lookahead, gain)
         robot.wait_period(t0)
         s = robot.state()
+        t0 = robot.init_period()  # the next period starts now: checking below stays inside the 2 ms budget
         supervisor.check(s)
         if k < n:
             e = float(np.max(np.abs(s.q - target)))

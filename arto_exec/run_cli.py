@@ -100,6 +100,13 @@ def make_robot(url: str, proc: Procedure, plugins: Plugins, *, seed: int, faults
     return factory(url, cockpit=proc.cockpit, seed=seed, faults=faults, station=None)
 
 
+def speed_factor(proc: Procedure, robot: Any) -> float:
+    """The procedure's speed factor, never above what the station allows (a real robot refuses faster steps)."""
+    station = getattr(robot, "station", None)
+    cap = getattr(station, "speed_factor", None) if station is not None else None
+    return proc.speed_factor if cap is None else min(proc.speed_factor, cap)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .planning import Planner
     from .progress import ProgressDisplay, results_table
@@ -116,7 +123,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         plugins.pm.register(display, name="arto_exec.progress")
     try:
         seq = Sequencer(procedure=proc, robot=robot, plugins=plugins,
-                        planner=Planner(proc.cockpit, speed_factor=proc.speed_factor),
+                        planner=Planner(proc.cockpit, speed_factor=speed_factor(proc, robot)),
                         work_dir=Path("."), seed=args.seed if robot.backend == "sim" else None, faults=faults,
                         operator=args.operator, model_dir=Path(args.models) if args.models else None)
         seq.work_dir = work_dir_for(archive, seq.run_id)

@@ -87,6 +87,8 @@ class Sequencer:
         aborted, reason = False, None
         try:
             self.robot.connect()
+            if self._needs_gripper():
+                self.robot.gripper.activate()  # strokes the fingers once, at home, before any approach
             log.write("run_started", run_id=self.run_id, procedure=self._procedure_info(),
                       cockpit=self._cockpit_info(), station=self._station_info(), operator=info.operator,
                       seed=self.seed, faults=self.faults, options={"speed_factor": self.procedure.speed_factor})
@@ -179,6 +181,8 @@ class Sequencer:
             self.robot.zero_ft_sensor()
             if fault and hasattr(self.robot, "set_fault"):
                 self.robot.set_fault(comp.id, fault)
+            if hasattr(self.robot, "reset_timing"):
+                self.robot.reset_timing()  # loop statistics per recording, not since connect
             ctx = ActuationContext(robot=self.robot, component=comp, ctype=ct, action=step.action, args=step.args,
                                    state=state, approach=spec, supervisor=Supervisor(limits, what=comp.id),
                                    recorder=recorder)
@@ -318,11 +322,22 @@ class Sequencer:
             self.states[comp.id] = new
 
     # ---- helpers ----------------------------------------------------------------------------------------------
+    def _needs_gripper(self) -> bool:
+        for s in self.procedure.steps:
+            comp = self.procedure.cockpit.components[s.component]
+            if self.types[comp.type].approach(comp, s.action, s.args).grasp:
+                return True
+        return False
+
     def _limits(self, comp: Component) -> Limits:
         cp = self.procedure.cockpit
         f = comp.max_force_n if self.procedure.max_force_n is None else min(comp.max_force_n, self.procedure.max_force_n)
         t = comp.max_torque_nm if self.procedure.max_torque_nm is None else min(comp.max_torque_nm,
                                                                                  self.procedure.max_torque_nm)
+        station = getattr(self.robot, "station", None)
+        if station is not None:  # the station's own caps (real robot) bound everything else
+            f = min(f, getattr(station, "max_force_n", f))
+            t = min(t, getattr(station, "max_torque_nm", t))
         return Limits(f, t, cp.workspace_min, cp.workspace_max)
 
     def _go_home(self) -> None:

@@ -360,3 +360,22 @@ def test_removed_signature_is_detected(signed):
     (b / MANIFEST_NAME).write_bytes(canonical(m))
     found = problems(archive, trusted_keys=[load_public_key(key)])
     assert f"{b.name}: not signed, but trusted keys were given" in found and "chain broken" in found
+
+
+def test_a_new_run_reusing_an_old_run_id_is_archived_not_mistaken_for_it(tmp_path):
+    archive = tmp_path / "reports"
+    plugins = plugins_with_validator()
+    first = compile_run(make_run(archive / ".incomplete" / "a", run_id="same0001", seed=1), archive, plugins=plugins)
+    second = compile_run(make_run(archive / ".incomplete" / "b", run_id="same0001", seed=2), archive,
+                         plugins=plugins)
+    assert second != first and len(scan_runs(archive)) == 2 and verify_archive(archive).ok
+
+
+def test_archiving_after_head_was_deleted_says_so_in_the_new_record(archive):
+    (archive / HEAD_NAME).unlink()
+    assert f"{HEAD_NAME} missing" in problems(archive)
+    work = make_run(archive / ".incomplete" / "r9", run_id="r9")
+    final = compile_run(work, archive, plugins=plugins_with_validator())
+    record = json.loads((final / "record.json").read_text())
+    assert any("HEAD was missing when this run was archived" in p for p in record["problems"])
+    assert parse_manifest((final / MANIFEST_NAME).read_bytes())["sequence"] == RUNS + 1

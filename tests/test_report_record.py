@@ -74,7 +74,8 @@ def test_requirement_coverage_matrix(run_dir):
 
 def test_requirement_only_verified_when_every_step_passed():
     steps = [{"id": "a", "requirement": "R1", "outcome": "PASS"}, {"id": "b", "requirement": "R1", "outcome": "PASS"},
-             {"id": "c", "requirement": "R2", "outcome": "PASS"}, {"id": "d", "requirement": "R2", "outcome": "SKIPPED"},
+             {"id": "c", "requirement": "R2", "outcome": "PASS"},
+             {"id": "d", "requirement": "R2", "outcome": "SKIPPED"},
              {"id": "e", "requirement": "R3", "outcome": "INCONCLUSIVE"}]
     rows = {r["id"]: r for r in coverage([{"id": "R1", "text": "t"}], steps)}
     assert rows["R1"]["status"] == "PASS" and rows["R2"]["status"] == "SKIPPED"
@@ -130,7 +131,7 @@ def test_changed_recording_and_escaping_evidence_are_problems_not_archived(tmp_p
     outside.write_bytes(b"\x89PNG\r\n\x1a\nsecret")
     for e in events:
         if e["event"] == "step_finished" and e["step_id"] == "ab_lo":
-            e["result"]["evidence"] = {"figure": str(outside), "other": "../../secret.png"}
+            e["result"]["evidence"] = {"figure": str(outside), "other": "../../secret.png", "note": "ratio 3/4"}
         if e["event"] == "recording_saved" and e["step_id"] == "alt_up_3":
             e["file"] = "/etc/passwd"
     (work / RUNLOG_NAME).write_text("".join(json.dumps(e) + "\n" for e in events))
@@ -139,7 +140,7 @@ def test_changed_recording_and_escaping_evidence_are_problems_not_archived(tmp_p
     assert "ab_med_a1.npz does not have the sha256 the run log recorded" in problems
     assert "outside the run folder" in problems and "'..'" in problems and "absolute path" in problems
     ab_lo = by_id(rec)["ab_lo"]
-    assert ab_lo["evidence_files"] == [] and ab_lo["evidence"] == {"figure": None, "other": None}
+    assert ab_lo["evidence_files"] == [] and ab_lo["evidence"] == {"figure": None, "other": None, "note": "ratio 3/4"}
     assert all(r["file"] != "/etc/passwd" for r in by_id(rec)["alt_up_3"]["recordings"])
 
 

@@ -96,9 +96,10 @@ def recording(peak: float, rng: np.random.Generator, n: int = 600, meta: dict | 
     return Recording(t=t, tcp_pose=pose, wrench=wrench, q=np.zeros((n, 6)), meta=meta or {})
 
 
-def make_run(work: Path, *, run_id: str = "r0000001", seed: int = 7, finished: bool = True, stop_after: int | None = None,
-             procedure_file: Path | None = None, figure_steps: tuple[str, ...] = ("ab_lo",),
-             validator: ThresholdValidator | None = None) -> Path:
+def make_run(work: Path, *, run_id: str = "r0000001", seed: int = 7, finished: bool = True,
+             stop_after: int | None = None, procedure_file: Path | None = None,
+             figure_steps: tuple[str, ...] = ("ab_lo",), validator: ThresholdValidator | None = None,
+             procedure_id: str = PROCEDURE_ID) -> Path:
     """Write a run folder. ``stop_after``: only that many steps get results (the run then stops without
     run_finished when ``finished`` is False, as a killed run does: the next step is left started)."""
     work = Path(work)
@@ -107,7 +108,7 @@ def make_run(work: Path, *, run_id: str = "r0000001", seed: int = 7, finished: b
     validator = validator or ThresholdValidator("any")
     log = RunLog(work / RUNLOG_NAME)
     log.write("run_started", run_id=run_id,
-              procedure={"id": PROCEDURE_ID, "title": "Autobrake and FCU demo", "file": str(proc_file),
+              procedure={"id": procedure_id, "title": "Autobrake and FCU demo", "file": str(proc_file),
                          "sha256": file_sha256(proc_file), "requirements": REQUIREMENTS,
                          "steps": [{"id": s[0], "action": s[3], "component": s[1], "args": {}, "expect": "success",
                                     "requirement": s[4], "note": "", "retries": 1 if s[0] == "spd_up_1" else 0}
@@ -130,7 +131,7 @@ def make_run(work: Path, *, run_id: str = "r0000001", seed: int = 7, finished: b
                 return work
             break
         res = StepResult(step_id=sid, outcome=Outcome(outcome), component=comp, action=action, requirement=req,
-                         expected_class=1, state_before="off")
+                         expected_class=None if outcome == "SKIPPED" else 1, state_before="off")
         if outcome == "SKIPPED":
             res.cause = "run aborted"
             log.write("step_finished", step_id=sid, result=res.to_dict())

@@ -76,10 +76,11 @@ def test_html_is_self_contained_and_says_what_happened(run, record):
     assert articles[0].xpath(".//figure/@class") == ["evidence"]
     assert [a.xpath(".//figure/@class") for a in articles[1:4]] == [["signals"]] * 3
     assert "No recording" in articles[4].text_content()
-    station = {r.xpath("string(th)"): r.xpath("string(td)") for r in doc.xpath("//section[@id='provenance']/table[1]//tr")}
+    prov = doc.xpath("//section[@id='provenance']")[0]
+    station = {r.xpath("string(th)"): r.xpath("string(td)") for r in prov.xpath("table[1]//tr")}
     assert station["robot.serial"] == "sim-0001" and station["git_commit"] == "abc123"
     assert station["software_version"] == "0.1.0" and station["host"] == "bench"
-    models = [[td.text_content() for td in r.xpath("td")] for r in doc.xpath("//section[@id='provenance']/table[3]//tr[td]")]
+    models = [[td.text_content() for td in r.xpath("td")] for r in prov.xpath("table[3]//tr[td]")]
     assert [m[:4] for m in models] == [["button", "button", "1", "5" * 64], ["knob", "knob", "1", "5" * 64]]
 
 
@@ -175,7 +176,7 @@ def test_junit_of_an_incomplete_run_is_never_green(tmp_path):
     from junitparser import Error, JUnitXml
 
     work = make_run(tmp_path / "r1", finished=False, stop_after=1)
-    xml = JUnitXml.fromstring(render_junit(build_record(work).record).decode())
+    xml = JUnitXml.fromstring(render_junit(build_record(work).record))
     suite = next(iter(xml))
     cases = {c.name: c for c in suite}
     (err,) = cases["run-completion"].result

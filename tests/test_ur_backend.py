@@ -6,8 +6,13 @@ from pathlib import Path
 
 import pytest
 
-from arto_exec.errors import InputError
+import dataclasses
+
+from arto_exec.errors import InputError, RobotFault
 from arto_exec.plugins import get_plugins
+from arto_exec.robot.hande import HandE
+from arto_exec.robot.protocol import Robot
+from arto_exec.robot.station import load_station
 from arto_exec.robot.ur import URRobot, make_ur, parse_ur_url
 from fakes.cell import cockpit
 
@@ -17,7 +22,9 @@ EXAMPLE = Path(__file__).resolve().parents[1] / "procedures" / "stations" / "exa
 def test_url_with_a_station_gives_an_unconnected_robot():
     robot = get_plugins().backends["ur"](f"ur://192.168.1.10?station={EXAMPLE}", cockpit=cockpit(), seed=0,
                                          faults={}, station=None)
-    assert isinstance(robot, URRobot) and robot.backend == "ur" and robot.host == "192.168.1.10"
+    assert isinstance(robot, URRobot) and isinstance(robot, Robot)
+    assert robot.backend == "ur" and robot.host == "192.168.1.10"
+    assert isinstance(robot.gripper, HandE) and robot.gripper.port == 63352
     assert robot.station.id == "example-ur5e-hande" and robot.fault is None
     assert robot.servo_lookahead_s == 0.1 and robot.servo_gain == 300.0
 
@@ -56,3 +63,10 @@ def test_malformed_urls_are_input_errors(url):
 def test_station_given_twice_is_an_error():
     with pytest.raises(InputError, match="station given twice"):
         make_ur(f"ur://192.168.1.10?station={EXAMPLE}", cockpit=None, seed=0, faults={}, station=EXAMPLE)
+
+
+def test_a_station_without_gripper_refuses_gripper_actions():
+    st = dataclasses.replace(load_station(EXAMPLE), gripper="none")
+    robot = make_ur("ur://192.168.1.10", cockpit=None, seed=0, faults={}, station=st)
+    with pytest.raises(RobotFault, match="no gripper"):
+        robot.gripper.move(0.5)

@@ -34,7 +34,8 @@ def test_approach_press_retract_sends_the_calls_in_the_documented_order():
         "__init__", "setWatchdog", "setTcp", "setPayload",  # connect: watchdog armed, then TCP and payload
         "servoJ*", "servoStop",  # streamed approach, ended with servoStop
         "zeroFtSensor",  # at rest, after the payload
-        "forceModeSetDamping", "forceModeSetGainScaling", "forceMode*", "forceModeStop",  # the press
+        # the press: the program's own forceModeStop, then the sequencer's in its finally
+        "forceModeSetDamping", "forceModeSetGainScaling", "forceMode*", "forceModeStop*",
         "servoJ*", "servoStop",  # retract
         "forceModeStop", "servoStop", "stopScript",  # close
     ]

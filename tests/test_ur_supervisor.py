@@ -22,15 +22,16 @@ MOTION = {"servoJ", "forceMode", "forceModeSetDamping", "forceModeSetGainScaling
 def test_trip_mid_press(event, kw, code, words, max_force):
     cell = make_cell(max_force_n=50.0)  # station ceiling at the sensor range, so the supervisor decides
     fake = cell.fake
-    fake.inject(event, after_cycles=PRESS_START + 25, **kw)
+    fake.inject(event, after_cycles=PRESS_START + 70, **kw)  # in contact (from about cycle 43), holding
     res = run_step(cell, max_force_n=max_force)
     assert res.error is not None, "the trip must end the step"
     assert res.error.code == code and words in res.error.reason
     # the partial recording is kept, up to the trip
     n = len(res.recorder)
-    assert 20 <= n <= 40
+    assert 65 <= n <= 85
     rec = res.recorder.to_recording({"complete": False, "error": res.error.reason})
     assert rec.wrench.shape == (n, 6)
+    assert np.nanmax(rec.wrench[:, :3] @ cell.button.normal) > 5.0  # it holds the contact evidence up to the trip
     # stopped, and nothing moves afterwards
     after = fake.commands(since=fake.applied[0][1])
     if event == "protective_stop":
@@ -50,7 +51,7 @@ def test_trip_mid_press(event, kw, code, words, max_force):
 
 def test_saturation_is_caught_by_the_force_limit_first_when_the_limit_is_below_the_range():
     cell = make_cell(max_force_n=50.0)
-    cell.fake.inject("ft_saturation", after_cycles=PRESS_START + 25, axis=1, value=50.0)
+    cell.fake.inject("ft_saturation", after_cycles=PRESS_START + 70, axis=1, value=50.0)
     res = run_step(cell)  # the button's own limit, 25 N
     assert res.error.code == "force_limit" and "AUTOBRAKE_LO" in res.error.reason
 

@@ -1,9 +1,12 @@
 """The collision world of a cockpit (panel boxes, component bodies where their state puts them) and the checks on it.
 
-A configuration collides when any checked pair is closer than the safety margin. Checks run in batches through
-Pinocchio's broadphase (AABB tree, inflated by the margins) in C++; naming the bodies of a collision and measuring
-clearance use the exact coal distances. ``Checker`` holds one set of allowances: the end effector may touch the
-control it actuates and come closer than the margin to that control's panel on the straight entry line.
+A configuration collides when any checked pair is closer than the safety margin plus half the checking resolution:
+between two checked configurations no point of the robot moves more than the resolution, so the margin itself holds
+everywhere along the path, not only at the checked configurations. Checks run in batches through Pinocchio's
+broadphase (AABB tree, inflated by the margins) in C++; naming the bodies of a collision and measuring clearance use
+the exact coal distances. ``Checker`` holds one set of allowances: on the straight line in to and out of a control
+the end effector may touch that control and come to ``contact_margin`` of the panel it is mounted on, and the line
+is checked at a finer resolution.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from .ur5e import UR5e
 DEFAULT_MARGIN_M = 0.01
 DEFAULT_CONTACT_MARGIN_M = 0.002  # end effector to the target's own panel on the entry line
 CLEARANCE_CHUNK = 8  # configurations per swept box in the clearance bound
+FREE_RESOLUTION_M = 0.005  # largest displacement of any robot point between checks, joint-space motion
+LINE_RESOLUTION_M = 0.001  # the same on the slow straight lines next to the panel
 
 
 @dataclass(frozen=True)
@@ -138,22 +143,24 @@ class CollisionWorld:
 
     def checker(self, target: str | None = None) -> "Checker":
         """The checker for free motion (``target`` None) or for the straight line in to/out of ``target``."""
-        key = (target,)
-        if key not in self._checkers:
-            self._checkers[key] = Checker(self, target)
-        return self._checkers[key]
+        if target not in self._checkers:
+            resolution = FREE_RESOLUTION_M if target is None else LINE_RESOLUTION_M
+            self._checkers[target] = Checker(self, target, resolution)
+        return self._checkers[target]
 
 
 class Checker:
     """Collision checks with one set of allowances, on its own Pinocchio data and broadphase pool."""
 
-    def __init__(self, world: CollisionWorld, target: str | None) -> None:
+    def __init__(self, world: CollisionWorld, target: str | None, resolution_m: float) -> None:
         self.world = world
         self.target = target
+        self.resolution_m = resolution_m
+        self.inflation = resolution_m / 2
         model, geom = world.model.model, world.geom
         self.data = model.createData()
         self.gdata = geom.createData()
-        margins = np.full((geom.ngeoms, geom.ngeoms), world.margin)
+        margins = np.full((geom.ngeoms, geom.ngeoms), world.margin + self.inflation)
         self.active = np.ones(len(world.pairs), dtype=bool)
         target_ob = next((ob for ob in world.obstacles if ob.name == target), None)
         if target is not None:
@@ -171,8 +178,10 @@ class Checker:
                         self.gdata.deactivateCollisionPair(int(k))
                     else:
                         g = world.n_parts + w
-                        margins[i, g] = margins[g, i] = world.contact_margin
+                        margins[i, g] = margins[g, i] = world.contact_margin + self.inflation
         self.gdata.setSecurityMargins(geom, margins, True, True)
+        # placements must be valid before the broadphase builds its tree (fresh data holds uninitialized memory)
+        pin.updateGeometryPlacements(model, self.data, geom, self.gdata, pin.neutral(model))
         self.pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geom, 1)
         self.pool.update(self.gdata)
         lb_mask = np.full(world.world_pair.shape, np.inf)
@@ -229,10 +238,10 @@ class Checker:
         n_parts, n_obs = self._lb_mask.shape
         best = Clearance(float("inf"), 0, "", "")
         placed = -1
-        for idx in np.argsort(bound, kind="stable"):
-            if bound[idx] >= best.distance_m:
-                break
-            c, rest = divmod(int(idx), n_parts * n_obs)
+
+        def visit(idx: int) -> None:
+            nonlocal best, placed
+            c, rest = divmod(idx, n_parts * n_obs)
             p, w = divmod(rest, n_obs)
             rows = slice(starts[c], starts[c] + CLEARANCE_CHUNK)
             spheres = slice(world.sphere_starts[p], world.sphere_starts[p + 1] if p + 1 < n_parts else None)
@@ -246,4 +255,13 @@ class Checker:
                 if dist < best.distance_m:
                     best = Clearance(float(dist), int(n), world.parts[world.moving_parts[p]].name,
                                      world.obstacles[w].name)
+
+        first = int(np.argmin(bound))
+        visit(first)
+        cand = np.flatnonzero(bound < best.distance_m)
+        for idx in cand[np.argsort(bound[cand], kind="stable")]:
+            if bound[idx] >= best.distance_m:
+                break
+            if idx != first:
+                visit(int(idx))
         return best

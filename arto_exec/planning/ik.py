@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from .ur5e import DH_A, DH_ALPHA, DH_D, UR5e
 
-IK_TOL = 1e-9  # squared norm of the pose error (position m, rotation rad): 3e-5 mm, 2e-3 deg
+IK_TOL = 1e-14  # squared norm of the pose error (position m, rotation rad): 0.1 um, 6e-6 deg
 IK_MAX_ITER = 60
 IK_MAX_STEP_RAD = 0.6  # a Newton step larger than this is scaled down (keeps far seeds from jumping branches)
 SINGULAR_SIGMA = 0.02  # smallest singular value of the TCP Jacobian below which a solution counts as singular

@@ -1,27 +1,28 @@
 """Checking resolution, joint-space edges, the sampled-trajectory re-check, RRT-Connect and shortcutting.
 
 Resolution: consecutive checked configurations differ by at most 1 deg on every joint and no point of the robot
-(the TCP included) moves more than 5 mm between them. The displacement bound (cover-sphere centre travel plus
-sphere radius times link rotation) is measured on a pre-sampling at 1 deg and each interval is subdivided in
-proportion to joint travel; over 1 deg a point's path is a circular arc to within 1e-4 of its chord, so the 5 %
-slack below covers it. With at most 5 mm between checks, no point is more than 2.5 mm from a checked position, so a
-path that passes the 10 mm margin keeps at least 7.5 mm of real clearance everywhere in between.
+(the TCP included) moves more than the checker's resolution between them (5 mm in free motion, 1 mm on the lines at
+the panel). The displacement bound (cover-sphere centre travel plus sphere radius times link rotation) is measured
+on a pre-sampling at 1 deg and each interval is subdivided in proportion to joint travel; over 1 deg a point's path
+is a circular arc to within 1e-4 of its chord, so the 5 % slack below covers it. No point is then farther than half
+the resolution from a checked position, and the checker adds that half to the margin (``collision.Checker``), so the
+margin holds everywhere in between.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
 from .collision import Checker, CollisionWorld
 
 RES_JOINT_RAD = np.deg2rad(1.0)
-RES_DISPLACEMENT_M = 0.005
 RES_SLACK = 0.95
 RRT_STEP_RAD = 0.4  # longest tree edge (largest joint change)
 RRT_MAX_NODES = 4000
-SHORTCUT_TRIES = 24
+SHORTCUT_TRIES = 12
 
 
 def _subdivide(s0: np.ndarray, parts: np.ndarray) -> np.ndarray:
@@ -32,22 +33,23 @@ def _subdivide(s0: np.ndarray, parts: np.ndarray) -> np.ndarray:
     return np.concatenate([starts + width * offset, s0[-1:]])
 
 
-def resolution_weights(world: CollisionWorld, Q: np.ndarray) -> np.ndarray:
+def resolution_weights(world: CollisionWorld, Q: np.ndarray, resolution_m: float) -> np.ndarray:
     """Per interval of Q (N, 6), how many resolution steps it spans (1.0 = exactly at the resolution)."""
-    disp = world.displacement_bound(Q) / (RES_DISPLACEMENT_M * RES_SLACK)
+    disp = world.displacement_bound(Q) / (resolution_m * RES_SLACK)
     joint = np.max(np.abs(np.diff(Q, axis=0)), axis=1) / RES_JOINT_RAD
     return np.maximum(disp, joint)
 
 
-def edge_configurations(world: CollisionWorld, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+def edge_configurations(world: CollisionWorld, qa: np.ndarray, qb: np.ndarray, resolution_m: float) -> np.ndarray:
     """The configurations of the straight joint-space edge qa -> qb that are checked (both ends included)."""
     d = qb - qa
     n0 = max(1, int(np.ceil(np.max(np.abs(d)) / RES_JOINT_RAD)))
     s0 = np.linspace(0.0, 1.0, n0 + 1)
-    parts = np.maximum(1, np.ceil(resolution_weights(world, qa + s0[:, None] * d)).astype(int))
+    parts = np.maximum(1, np.ceil(resolution_weights(world, qa + s0[:, None] * d, resolution_m)).astype(int))
     return qa + _subdivide(s0, parts)[:, None] * d
 
 
+@lru_cache(maxsize=1024)
 def bisection_order(n: int) -> np.ndarray:
     """0..n-1 with the ends first, then midpoints of ever finer halvings: collisions are found early."""
     if n <= 2:
@@ -64,10 +66,12 @@ def bisection_order(n: int) -> np.ndarray:
         order += new.tolist()
         step = half
     rest = np.flatnonzero(~seen)
-    return np.array(order + rest.tolist())
+    out = np.array(order + rest.tolist())
+    out.setflags(write=False)
+    return out
 
 
-def sample_selection(world: CollisionWorld, q: np.ndarray) -> np.ndarray:
+def sample_selection(world: CollisionWorld, q: np.ndarray, resolution_m: float) -> np.ndarray:
     """Indices of the 2 ms samples q (N, 6) that are checked: consecutive ones within the resolution.
 
     The bound is measured between samples about 1 deg apart and spread over the samples in between in proportion
@@ -80,7 +84,7 @@ def sample_selection(world: CollisionWorld, q: np.ndarray) -> np.ndarray:
     travel = np.concatenate([[0.0], np.cumsum(step)])
     marks = np.unique(np.concatenate([[0], np.searchsorted(travel, np.arange(RES_JOINT_RAD, travel[-1],
                                                                              RES_JOINT_RAD)), [n - 1]]))
-    w_coarse = resolution_weights(world, q[marks])
+    w_coarse = resolution_weights(world, q[marks], resolution_m)
     span = np.maximum(travel[marks[1:]] - travel[marks[:-1]], 1e-15)
     interval = np.searchsorted(marks, np.arange(n - 1), side="right") - 1
     w = w_coarse[interval] * step / span[interval]
@@ -101,18 +105,25 @@ class EdgeChecker:
     checker: Checker
     edges: int = 0
     configurations: int = 0
-    hit: tuple[str, str] | None = field(default=None)
 
     def free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
-        Q = edge_configurations(self.world, qa, qb)
+        """Whether the whole edge is free (checked in bisection order: a blocked edge is found early)."""
+        Q = edge_configurations(self.world, qa, qb, self.checker.resolution_m)
+        order = bisection_order(len(Q))
         self.edges += 1
         self.configurations += len(Q)
-        order = bisection_order(len(Q))
-        k = self.checker.first_collision(Q[order])
-        if k >= 0 and self.hit is None:
-            bodies = self.checker.collisions_at(Q[order[k]])
-            self.hit = bodies[0] if bodies else None
-        return k < 0
+        return self.checker.first_collision(Q[order]) < 0
+
+    def free_prefix(self, qa: np.ndarray, qb: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The last free configuration of the edge walked from qa (qa itself if the first step is blocked), and
+        whether the whole edge is free: one batch call, checked in order up to the first collision."""
+        Q = edge_configurations(self.world, qa, qb, self.checker.resolution_m)
+        k = self.checker.first_collision(Q)
+        self.edges += 1
+        self.configurations += len(Q) if k < 0 else k + 1
+        if k < 0:
+            return Q[-1], True
+        return Q[max(k - 1, 0)], False
 
 
 class _Tree:
@@ -132,6 +143,17 @@ class _Tree:
         self.size += 1
         return self.size - 1
 
+    def add_edge(self, q_from: int, q_to: np.ndarray) -> int:
+        """Add q_to under node q_from, with intermediate nodes every RRT_STEP_RAD (a denser tree to grow from)."""
+        a = self.nodes[q_from]
+        n = max(1, int(np.ceil(np.max(np.abs(q_to - a)) / RRT_STEP_RAD)))
+        i = q_from
+        for k in range(1, n + 1):
+            if self.size >= len(self.nodes):
+                break
+            i = self.add(a + (q_to - a) * (k / n), i)
+        return i
+
     def branch(self, i: int) -> list[np.ndarray]:
         out = []
         while i >= 0:
@@ -148,30 +170,27 @@ def _steer(q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
 
 def rrt_connect(edges: EdgeChecker, qa: np.ndarray, qb: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                 rng: np.random.Generator, max_nodes: int = RRT_MAX_NODES) -> list[np.ndarray] | None:
-    """Bidirectional RRT-Connect (Kuffner & LaValle 2000) in the joint box [lo, hi]; None when it gives up."""
-    trees = (_Tree(qa, max_nodes + 1), _Tree(qb, max_nodes + 1))
+    """Bidirectional RRT-Connect (Kuffner & LaValle 2000) in the joint box [lo, hi]; None when it gives up.
+
+    CONNECT walks the straight edge towards the new node in one batch check and keeps its free prefix, which is
+    what repeated EXTEND steps would reach, at one call instead of one per step.
+    """
+    trees = (_Tree(qa, max_nodes + 64), _Tree(qb, max_nodes + 64))
     a, b = 0, 1
     while trees[0].size + trees[1].size < max_nodes:
         q_rand = rng.uniform(lo, hi)
         ta, tb = trees[a], trees[b]
         i = ta.nearest(q_rand)
         q_new = _steer(ta.nodes[i], q_rand)
-        if not edges.free(ta.nodes[i], q_new):
-            a, b = b, a
-            continue
-        i_new = ta.add(q_new, i)
-        j = tb.nearest(q_new)  # connect: grow the other tree straight at q_new until it arrives or is blocked
-        while True:
-            q_next = _steer(tb.nodes[j], q_new)
-            if not edges.free(tb.nodes[j], q_next):
-                break
-            j = tb.add(q_next, j)
-            if np.max(np.abs(q_next - q_new)) < 1e-12:
-                path_a, path_b = ta.branch(i_new)[::-1], tb.branch(j)[1:]
-                path = path_a + path_b
+        if edges.free(ta.nodes[i], q_new):
+            i_new = ta.add(q_new, i)
+            j = tb.nearest(q_new)
+            reach, whole = edges.free_prefix(tb.nodes[j], q_new)
+            if whole:
+                path = ta.branch(i_new)[::-1] + tb.branch(j)[::1]
                 return path if a == 0 else path[::-1]
-            if tb.size >= max_nodes:
-                return None
+            if np.max(np.abs(reach - tb.nodes[j])) > 1e-9:
+                tb.add_edge(j, reach)
         a, b = b, a
     return None
 

@@ -70,6 +70,10 @@ class UR5e:
         self.q_max = Q_MAX.copy()
         self._joint_origins = np.array([self.model.jointPlacements[j + 1].homogeneous for j in range(6)])
         self._tcp_in_joint6 = self.model.frames[self.tcp_id].placement.translation.copy()
+        # Rz(q) = cos(q) E_c + sin(q) E_s + E_z, premultiplied by each joint's origin rotation
+        E_c, E_s, E_z = np.diag([1.0, 1.0, 0.0]), np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 0]]), np.diag([0.0, 0, 1])
+        O = self._joint_origins[:, :3, :3]
+        self._rz_cos, self._rz_sin, self._rz_const = O @ E_c, O @ E_s, O @ E_z
 
     def fk(self, q, frame: str = "tcp") -> tuple[np.ndarray, np.ndarray]:
         """Position and rotation matrix of ``frame`` (``tcp`` or ``flange``) in the base frame."""
@@ -102,14 +106,15 @@ class UR5e:
         """
         Q = np.atleast_2d(np.asarray(Q, float))
         n = len(Q)
-        out = np.empty((n, 7, 4, 4))
-        out[:, 0] = np.eye(4)
-        c, s = np.cos(Q), np.sin(Q)
+        c, s = np.cos(Q)[:, :, None, None], np.sin(Q)[:, :, None, None]
+        local = c * self._rz_cos + s * self._rz_sin + self._rz_const  # (N, 6, 3, 3): origin rotation @ Rz(q)
+        out = np.zeros((n, 7, 4, 4))
+        out[:, :, 3, 3] = 1.0
+        out[:, 0, :3, :3] = np.eye(3)
         for j in range(6):
-            rz = np.zeros((n, 4, 4))
-            rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1] = c[:, j], -s[:, j], s[:, j], c[:, j]
-            rz[:, 2, 2] = rz[:, 3, 3] = 1.0
-            out[:, j + 1] = out[:, j] @ self._joint_origins[j] @ rz
+            R_prev = out[:, j, :3, :3]
+            out[:, j + 1, :3, 3] = R_prev @ self._joint_origins[j, :3, 3] + out[:, j, :3, 3]
+            out[:, j + 1, :3, :3] = R_prev @ local[:, j]
         return out
 
     def tcp_positions_batch(self, Q) -> np.ndarray:

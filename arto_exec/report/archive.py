@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from ..errors import InputError
+from ..recording import sha256_file
 from ..runlog import RUNLOG_NAME, utc_now
 from . import signing
 from .manifest import (
@@ -81,7 +82,7 @@ def compile_run(work_dir: Path, archive_dir: Path, *, plugins: Any, signing_key:
         record["problems"].append(f"{name} is not a regular file (symbolic link?); not archived")
     with archive_lock(archive):
         runs = scan_runs(archive)
-        done = next((r for r in runs if r.manifest and r.manifest["run_id"] == record["run_id"]), None)
+        done = _already_archived(runs, record["run_id"], work_dir)
         if done is not None:  # archived by a process that died before removing the working folder
             tip, _ = _chain_tip(archive, runs, [])
             if tip is not None and read_head(archive)[0] != tip:
@@ -92,17 +93,10 @@ def compile_run(work_dir: Path, archive_dir: Path, *, plugins: Any, signing_key:
         previous, sequence = _chain_tip(archive, runs, record["problems"])
         name = _unique_name(archive, run_folder_name(record))
         staging = archive / STAGING_DIR / name
-        staging.mkdir(parents=True)
-        for rel in files:
-            _copy(work_dir / rel, staging / rel)
-        for rel, src in build.inputs.items():
-            _copy(src, staging / rel)
-        (staging / RECORD_NAME).write_bytes(record_bytes(record))
-        reports, writer_errors = _run_writers(plugins, record, staging)
-        listed = _hash_and_sync(staging)
+        reports, writer_errors = _stage(work_dir, files, build.inputs, record, plugins, staging)
         manifest = make_manifest(
             run=name, run_id=record["run_id"], sequence=sequence, previous=previous, created=utc_now(),
-            files=listed, reports=reports, writer_errors=writer_errors,
+            files=_hash_and_sync(staging), reports=reports, writer_errors=writer_errors,
             public_key=signing.raw_public(key.public_key()) if key else None,
             key_id=signing.key_id(signing.raw_public(key.public_key())) if key else None)
         data = canonical(manifest)
@@ -111,7 +105,7 @@ def compile_run(work_dir: Path, archive_dir: Path, *, plugins: Any, signing_key:
             _write_durably(staging / SIGNATURE_NAME, signing.sign(key, data))
         _sync_dirs(staging)
         final = archive / name
-        os.rename(staging, final)
+        os.rename(staging, final)  # the one step that makes it a run
         _fsync_dir(archive)
         _fsync_dir(staging.parent)
         _write_head(archive, link_to(manifest, data))
@@ -139,6 +133,30 @@ def run_folder_name(record: dict[str, Any]) -> str:
     stamp = parse_utc(record.get("started")) or datetime.now(timezone.utc)
     return (f"{stamp.strftime('%Y%m%dT%H%M%SZ')}_{safe_name(record['procedure'].get('id'), max_len=48)}_"
             f"{safe_name(record['run_id'], max_len=16)}")
+
+
+def _already_archived(runs: list[ArchivedRun], run_id: str, work_dir: Path) -> ArchivedRun | None:
+    """The archived run this working folder already became: same run id *and* the same run log (short run ids
+    can repeat over a long archive; a different run must never be mistaken for it and its folder deleted)."""
+    log_sha = None
+    for r in runs:
+        if r.manifest and r.manifest["run_id"] == run_id:
+            log_sha = log_sha or sha256_file(work_dir / RUNLOG_NAME)
+            if r.manifest["files"].get(RUNLOG_NAME, {}).get("sha256") == log_sha:
+                return r
+    return None
+
+
+def _stage(work_dir: Path, files: list[str], inputs: dict[str, Path], record: dict[str, Any], plugins: Any,
+           staging: Path) -> tuple[dict[str, str], dict[str, str]]:
+    """Fill the staging folder: the working folder's files, the input copies, the record, the writers' outputs."""
+    staging.mkdir(parents=True)
+    for rel in files:
+        _copy(work_dir / rel, staging / rel)
+    for rel, src in inputs.items():
+        _copy(src, staging / rel)
+    (staging / RECORD_NAME).write_bytes(record_bytes(record))
+    return _run_writers(plugins, record, staging)
 
 
 def _run_writers(plugins: Any, record: dict[str, Any], staging: Path) -> tuple[dict[str, str], dict[str, str]]:
@@ -182,6 +200,9 @@ def _chain_tip(archive: Path, runs: list[ArchivedRun], problems: list[str]) -> t
     if tip is None and linked:
         last = max(linked, key=lambda r: r.manifest["sequence"])
         tip = link_to(last.manifest, last.manifest_bytes)
+        if not head_file.exists() and tip["sequence"] > 1:  # (a first run may die before writing HEAD)
+            problems.append(f"archive HEAD was missing when this run was archived; chain continued from "
+                            f"{last.name} (sequence {tip['sequence']})")
     while tip is not None:
         nxt = next((r for r in linked if r.manifest["sequence"] == tip["sequence"] + 1
                     and (r.manifest.get("previous") or {}).get("manifest_sha256") == tip["manifest_sha256"]), None)

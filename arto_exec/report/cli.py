@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         q.set_defaults(func=func)
         return q
 
-    q = add("list", "archived runs, newest last", cmd_list)
+    q = add("list", "archived runs in the order they were archived (newest last)", cmd_list)
     q.add_argument("--procedure", help="only runs of this procedure id")
     q.add_argument("--outcome", type=str.upper, choices=["PASS", "FAIL", "INCONCLUSIVE", "ERROR", "INCOMPLETE"],
                    help="only runs with this overall outcome")
@@ -70,7 +70,9 @@ def cmd_list(args: argparse.Namespace) -> int:
 
     since = _parse_since(args.since) if args.since else None
     rows = []
-    for run in scan_runs(Path(args.archive)):
+    runs = sorted(scan_runs(Path(args.archive)),
+                  key=lambda r: (r.manifest is None, (r.manifest or {}).get("sequence", 0)))
+    for run in runs:
         if run.manifest is None:
             rows.append({"run": run.name, "error": run.error})
             continue
@@ -93,21 +95,16 @@ def cmd_list(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
         return EXIT_OK
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(title=f"archived runs in {args.archive}")
-    for col in ("#", "run", "procedure", "started", "outcome", "P/F/I/E/S", "backend", "signed"):
-        table.add_column(col)
+    # plain lines, one per run: readable at any terminal width and easy to grep
     for r in rows:
         if "error" in r:
-            table.add_row("?", r["run"], "", "", f"[red]{r['error']}[/red]", "", "", "")
+            print(f"    ? {r['run']}  {r['error']}")
             continue
         s = r["summary"] or {}
-        counts = "/".join(str(s.get(o, 0)) for o in ("PASS", "FAIL", "INCONCLUSIVE", "ERROR", "SKIPPED"))
-        table.add_row(str(r["sequence"]), r["run"], str(r["procedure"]), str(r["started"]), str(r["outcome"]),
-                      counts, str(r["backend"]), "yes" if r["signed"] else "no")
-    Console().print(table)
+        counts = " ".join(f"{o[0]}{s.get(o, 0)}" for o in ("PASS", "FAIL", "INCONCLUSIVE", "ERROR", "SKIPPED"))
+        print(f"{r['sequence']:5d} {r['run']}  {r['outcome']:<12} {counts}  {r['backend']}"
+              f"{'  signed' if r['signed'] else ''}")
+    print(f"{len(rows)} run(s) in {args.archive}")
     return EXIT_OK
 
 
@@ -119,27 +116,21 @@ def cmd_show(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rec, indent=2, sort_keys=True, ensure_ascii=False))
         return EXIT_OK
-    from rich.console import Console
-    from rich.table import Table
-
-    console = Console()
     proc = rec["procedure"]
-    console.print(f"[bold]{run.name}[/bold]  {proc.get('id')}: {proc.get('title')}")
-    console.print(f"outcome [bold]{rec['outcome']}[/bold]  ({'complete' if rec['complete'] else 'INCOMPLETE'})  "
-                  f"started {rec.get('started')}  operator {rec.get('operator') or '-'}  "
-                  f"backend {rec.get('station', {}).get('backend')}")
+    print(f"{run.name}  {proc.get('id')}: {proc.get('title')}")
+    print(f"outcome {rec['outcome']} ({'complete' if rec['complete'] else 'INCOMPLETE'}), started "
+          f"{rec.get('started')}, operator {rec.get('operator') or '-'}, "
+          f"backend {rec.get('station', {}).get('backend')}")
     if rec.get("abort_reason"):
-        console.print(f"aborted: {rec['abort_reason']}")
-    table = Table()
-    for col in ("step", "requirement", "outcome", "class", "confidence", "cause"):
-        table.add_column(col)
+        print(f"aborted: {rec['abort_reason']}")
+    width = max((len(s["id"]) for s in rec["steps"]), default=4)
     for s in rec["steps"]:
-        cls = "" if s.get("class_index") is None else f"{s['class_index']} {s.get('class_label') or ''}"
+        cls = "" if s.get("class_index") is None else f"class {s['class_index']} {s.get('class_label') or ''}".strip()
         conf = "" if s.get("confidence") is None else f"{100 * s['confidence']:.1f} %"
-        table.add_row(s["id"], s.get("requirement") or "", s["outcome"], cls, conf, s.get("cause") or "")
-    console.print(table)
+        facts = "  ".join(x for x in (s.get("requirement") or "", cls, conf, s.get("cause") or "") if x)
+        print(f"  {s['id']:<{width}}  {s['outcome']:<12}  {facts}")
     for p in rec.get("problems", []):
-        console.print(f"[yellow]note: {p}[/yellow]")
+        print(f"note: {p}")
     return EXIT_OK
 
 

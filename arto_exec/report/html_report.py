@@ -32,7 +32,8 @@ header.banner p{margin:0;opacity:.9}
 .o-PASS{background:#1f7a3a}.o-FAIL{background:#b42318}.o-INCONCLUSIVE{background:#b7791f}
 .o-ERROR{background:#6b21a8}.o-SKIPPED{background:#667085}.o-INCOMPLETE{background:#7a2e0e}
 .o-NOT-COVERED{background:#98a2b3}
-.badge{display:inline-block;padding:1px 8px;border-radius:10px;color:#fff;font-weight:700;font-size:12px}
+.badge{display:inline-block;white-space:nowrap;padding:1px 8px;border-radius:10px;color:#fff;font-weight:700;
+font-size:12px}
 .alert{margin:16px 0;padding:12px 16px;border-left:6px solid #b42318;background:#fff1f0}
 .alert.sim{border-color:#1849a9;background:#eff4ff}
 .alert.warn{border-color:#b7791f;background:#fffaeb}
@@ -40,7 +41,7 @@ section{background:#fff;margin:18px 0;padding:14px 20px;border-radius:6px;box-sh
 h2{font-size:18px;margin:4px 0 10px}
 h3{font-size:16px;margin:0 0 8px}
 table{border-collapse:collapse;width:100%;font-size:13px}
-th,td{text-align:left;padding:5px 8px;border-bottom:1px solid #e4e7ec;vertical-align:top;overflow-wrap:anywhere}
+th,td{text-align:left;padding:5px 8px;border-bottom:1px solid #e4e7ec;vertical-align:top;overflow-wrap:break-word}
 th{background:#f9fafb;font-weight:600}
 td.num{text-align:right;font-variant-numeric:tabular-nums}
 .counts td{font-size:16px;font-weight:700}
@@ -49,7 +50,7 @@ dl{display:grid;grid-template-columns:200px 1fr;gap:3px 12px;margin:0 0 10px}
 dt{color:#475467}dd{margin:0;overflow-wrap:anywhere}
 figure{margin:8px 0}figure img{max-width:100%;border:1px solid #e4e7ec}
 figcaption{color:#475467;font-size:12px}
-code,.mono{font-family:ui-monospace,SFMono-Regular,Menlo,monospace;font-size:12px}
+code,.mono{font-family:ui-monospace,SFMono-Regular,Menlo,monospace;font-size:12px;overflow-wrap:anywhere}
 pre{background:#f9fafb;padding:8px;overflow:auto;font-size:12px;max-height:320px}
 footer{color:#475467;font-size:12px;margin-top:20px}
 a{color:#1849a9}

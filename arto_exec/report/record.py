@@ -24,6 +24,7 @@ from .safepath import UnsafePath, relative_inside, resolve_inside
 PROCEDURE_COPY = "inputs/procedure.yaml"
 COCKPIT_COPY = "inputs/cockpit.yaml"
 EVIDENCE_DIR = "evidence"
+VERDICT_OUTCOMES = ("PASS", "FAIL", "INCONCLUSIVE")  # outcomes a validator's verdict decided
 
 # Worst first: a requirement is only verified when every step of it passed; a definite FAIL outranks a test that
 # could not be made.
@@ -76,8 +77,10 @@ def build_record(work_dir: Path) -> RecordBuild:
               "cockpit": _copy_input(cockpit, COCKPIT_COPY, "cockpit", build, problems)}
     cockpit_types = _component_types(build.inputs.get(COCKPIT_COPY))
 
-    models = [{"component_type": str(e.get("component_type", "")), **_obj(e.get("model"))}
+    models = [{**_obj(e.get("model")), "component_type": str(e.get("component_type", ""))}
               for e in events if e["event"] == "model_used"]
+    for m in models:
+        m["sha256"] = _str_or_none(m.get("sha256"))
     model_by_type = {m["component_type"]: m for m in models}
     preflight = _obj(first.get("preflight", {}).get("steps"))
 
@@ -194,7 +197,8 @@ def _steps(work_dir, events, proc, preflight, cockpit_types, model_by_type, prob
     for index, sid in enumerate(order):
         p = plan_by_id.get(sid, {})
         res = _obj(finished.get(sid, {}).get("result"))
-        ctype = _str_or_none(p.get("component_type")) or cockpit_types.get(str(p.get("component", res.get("component"))))
+        comp = str(p.get("component", res.get("component")))
+        ctype = _str_or_none(p.get("component_type")) or cockpit_types.get(comp)
         step = {
             "id": sid,
             "index": index,
@@ -208,10 +212,12 @@ def _steps(work_dir, events, proc, preflight, cockpit_types, model_by_type, prob
             "started": started.get(sid, {}).get("time"),
             "finished": finished.get(sid, {}).get("time"),
             "recordings": recordings.get(sid, []),
-            "model": _model_ref(model_by_type.get(ctype)) if ctype else None,
+            "model": None,
         }
         if res:
             step.update(_result_fields(work_dir, res, sid, recordings.get(sid, []), problems))
+            if step["outcome"] in VERDICT_OUTCOMES and ctype:
+                step["model"] = _model_ref(model_by_type.get(ctype))
             if not step["planning"] and isinstance(preflight.get(sid), dict):
                 step["planning"] = preflight[sid]
         else:
@@ -276,15 +282,16 @@ def _evidence(work_dir, value, files, sid, problems):
         return {k: _evidence(work_dir, v, files, sid, problems) for k, v in value.items()}
     if isinstance(value, list):
         return [_evidence(work_dir, v, files, sid, problems) for v in value]
-    if not isinstance(value, str) or not _looks_like_file(value):
+    if not isinstance(value, str) or not ("/" in value or _is_file_name(value)):
         return value
     try:
         name = relative_inside(work_dir, value)
     except UnsafePath as exc:
         try:  # validators name their figures relative to the evidence folder they were given
-            name = relative_inside(work_dir / EVIDENCE_DIR, value)
-            name = f"{EVIDENCE_DIR}/{name}"
+            name = f"{EVIDENCE_DIR}/{relative_inside(work_dir / EVIDENCE_DIR, value)}"
         except UnsafePath:
+            if not (_is_file_name(value) or Path(value).is_absolute()):
+                return value  # text with a slash in it, not a file
             problems.append(f"step {sid}: evidence file {exc}; not archived")
             return None
     if not any(f["file"] == name for f in files):
@@ -292,9 +299,8 @@ def _evidence(work_dir, value, files, sid, problems):
     return name
 
 
-def _looks_like_file(text: str) -> bool:
-    return "/" in text or Path(text).suffix.lower() in (".png", ".jpg", ".jpeg", ".svg", ".json", ".npz", ".npy",
-                                                        ".csv")
+def _is_file_name(text: str) -> bool:
+    return Path(text).suffix.lower() in (".png", ".jpg", ".jpeg", ".svg", ".json", ".npz", ".npy", ".csv")
 
 
 def _file_ref(work_dir, name, sha, what, problems) -> dict[str, Any] | None:

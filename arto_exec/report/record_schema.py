@@ -116,8 +116,7 @@ RECORD_SCHEMA: dict[str, Any] = {
             "type": "array",
             "items": {"type": "object", "required": ["component_type"],
                       "properties": {"component_type": {"type": "string"}, "sha256": _STR_OR_NULL,
-                                     "version": {"type": ["string", "integer", "null"]},
-                                     "metrics": {"type": ["object", "null"]}}},
+                                     "version": {}, "metrics": {}}},
         },
         "requirements": {
             "type": "array",

@@ -16,11 +16,9 @@ from typing import Any
 from ..errors import InputError
 from ..recording import Recording
 from .archive import find_run, load_record
-from .record import COCKPIT_COPY
+from .record import COCKPIT_COPY, VERDICT_OUTCOMES
 from .safepath import UnsafePath, resolve_inside
 from .verify import verify_archive
-
-VERDICT_OUTCOMES = ("PASS", "FAIL", "INCONCLUSIVE")  # steps whose verdict came from a validator
 
 
 @dataclass

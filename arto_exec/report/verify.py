@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
+from ..recording import sha256_file
 from . import signing
 from .archive import ArchivedRun, find_run, read_head, scan_runs
 from .manifest import CONTROL_FILES, HEAD_NAME, SIGNATURE_NAME, sha256
@@ -100,8 +101,8 @@ def _check_files(run: ArchivedRun, m: dict[str, Any], c: RunCheck) -> None:
         if name not in present:
             c.problems.append(f"file missing: {name}")
             continue
-        data = (run.path / name).read_bytes()
-        if len(data) != entry["size"] or sha256(data) != entry["sha256"]:
+        path = run.path / name
+        if path.stat().st_size != entry["size"] or sha256_file(path) != entry["sha256"]:
             c.problems.append(f"file changed: {name} (sha256 differs from the MANIFEST)")
     for name in sorted(present - set(m["files"])):
         c.problems.append(f"file not in the MANIFEST (added): {name}")
@@ -196,9 +197,6 @@ def _chain_problems(runs: list[ArchivedRun], head: dict | None, head_error: str 
         elif prev_link["run"] != before.name or prev_link["sequence"] != seq - 1:
             yield (f"{r.name}: chained to {prev_link['run']!r}, but sequence {seq - 1} is {before.name} "
                    "(runs renamed or reordered)", {r.name, before.name})
-        if str(r.manifest.get("created", "")) < str(before.manifest.get("created", "")):
-            yield (f"{r.name} (sequence {seq}) was archived before its predecessor {before.name} (reordered)",
-                   {r.name, before.name})
     yield from _head_problems(by_seq, head, head_error)
 
 

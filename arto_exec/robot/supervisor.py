@@ -19,7 +19,7 @@ SATURATION_RUN = 5  # identical samples at the range edge that mean the sensor i
 
 PROTECTIVE_STOP_ADVICE = (
     "clear the cause (check the arm is free of the panel), wait 5 s (the controller refuses to unlock before), "
-    "unlock the protective stop on the teach pendant or with 'arto-exec' dashboard tools, then re-run the procedure"
+    "unlock the protective stop on the teach pendant, then re-run the procedure"
 )
 
 

@@ -261,6 +261,7 @@ class URRobot:
         """Open the RTDE links (bounded retry), check the arm, arm the watchdog, set TCP and payload."""
         self.close()
         self._reset_session()
+        self._info = {}
         factory = self._factory or real_rtde()
         self._r = self._with_retries(lambda: factory.receive(self.host, RTDE_FREQUENCY_HZ),
                                      "RTDE receive interface (port 30004)")

@@ -61,6 +61,8 @@ class Button(ComponentType):
             "command_force_n": {"type": "number", "exclusiveMinimum": 0, "maximum": 50},
             "latching": {"type": "boolean"},
             "cap_size_m": {"type": "number", "minimum": 0.005, "maximum": 0.05, "description": "cap side length"},
+            "preload_fraction": {"type": "number", "minimum": 0, "maximum": 0.95,
+                                 "description": "spring force at rest, fraction of the actuation force (sim)"},
         },
     }
     state_schema = {"enum": ["off", "on"], "default": "off"}
@@ -142,10 +144,29 @@ class Button(ComponentType):
             if prog.reaction(s)[2] < 0.3 * threshold and -prog.pos(s)[2] < contact_depth - 0.0005:
                 break
         prog.finish()
-        prog.note(contact=contact_k is not None, contact_sample=contact_k, peak_force_n=round(peak, 3))
+        prog.note(contact=contact_k is not None, contact_sample=contact_k, release_sample=k_release,
+                  peak_force_n=round(peak, 3))
 
     def mechanism(self, component, rng, fault):
         return ButtonMechanism(self, component, rng, fault)
+
+    # ---- data generation (arto_exec.robot.sim.datagen) ----
+    sim_nominal_classes = (1,)
+
+    def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
+        """A randomised button and press. Ranges: MIL-STD-1472 push-buttons (actuation 2.5-12 N, travel 1.5-5 mm);
+        commanded force 1.3-2.2x the actuation force, as the cockpit files command it."""
+        travel = float(rng.uniform(1.5e-3, 5e-3))
+        f_act = float(rng.uniform(2.5, 12.0))
+        latching = bool(rng.random() < 0.5)
+        command = min(f_act * float(rng.uniform(1.3, 2.2)), 30.0)
+        params = {"travel_m": travel, "snap_at_m": travel * float(rng.uniform(0.45, 0.75)),
+                  "actuation_force_n": f_act, "snap_drop": float(rng.uniform(0.2, 0.5)), "latching": latching,
+                  "cap_size_m": float(rng.uniform(0.010, 0.024)), "command_force_n": command}
+        args = {"hold_s": float(rng.uniform(0.3, 0.7))}
+        state = ("on" if rng.random() < 0.5 else "off") if latching else "off"
+        return {"params": params, "state": state, "action": "press", "args": args,
+                "max_force_n": min(45.0, 2.5 * command + 5.0)}
 
 
 class ButtonMechanism(Mechanism):
@@ -172,7 +193,7 @@ class ButtonMechanism(Mechanism):
         self.half = 0.5 * float(p.get("cap_size_m", 0.015))
         # hidden parameters, drawn (domain randomisation within physical ranges)
         self.drawn = {
-            "preload_fraction": float(rng.uniform(0.3, 0.45)),  # of the actuation force, at rest
+            "preload_fraction": float(p.get("preload_fraction", rng.uniform(0.3, 0.8))),  # of f_act, at rest
             "snap_width_m": float(rng.uniform(0.05e-3, 0.12e-3)),  # tactile snaps drop within ~0.1 mm
             "series_stiffness_n_m": float(rng.uniform(6e3, 2e4)),  # finger tool + pads + arm, in series
             "protrusion_m": self.travel + float(rng.uniform(0.5e-3, 1.5e-3)),  # cap top above the bezel

@@ -86,22 +86,9 @@ def free_supervisor(cell: Cell) -> Supervisor:
     return Supervisor(Limits(15.0, 2.0, cp.workspace_min, cp.workspace_max), what="approach")
 
 
-def press(ctx: ActuationContext, force_n: float = 10.0, hold_cycles: int = 60) -> None:
-    """Push along -z of the button frame until the normal force has held ``force_n`` for ``hold_cycles``."""
-    n = ctx.component.normal
-    held = 0
-    while held < hold_cycles:
-        ctx.force_mode([0, 0, 1, 0, 0, 0], [0, 0, -force_n, 0, 0, 0], [0.01, 0.01, 0.02, 0.1, 0.1, 0.1])
-        s = ctx.cycle()
-        held = held + 1 if float(np.dot(s.tcp_force[:3], n)) >= 0.9 * force_n else 0
-    ctx.notes["peak_force_n"] = float(np.max(ctx.recorder.last_wrench(len(ctx.recorder))[:, :3] @ n))
-
-
 def actuate_button(ctx: ActuationContext) -> None:
-    try:
-        ctx.ctype.actuate(ctx)
-    except NotImplementedError:
-        press(ctx)
+    """The button type's own 500 Hz force-mode program (plugins/components/button.py), unchanged."""
+    ctx.ctype.actuate(ctx)
 
 
 @dataclass

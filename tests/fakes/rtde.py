@@ -105,6 +105,8 @@ class FakeUR:
         self.watchdog_fired = False
         self.events: list[tuple[int, str, dict]] = []
         self.applied: list[tuple[str, int]] = []  # (event, index in calls when it happened)
+        self._armed: list[tuple[int, int, str, dict]] = []
+        self.force_entries = 0
         self._pinned: dict[int, float] = {}
         self._nan_left = 0
         self._stale_left = 0
@@ -124,11 +126,20 @@ class FakeUR:
     def clock(self) -> float:
         return self.now_us * 1e-6
 
-    def inject(self, event: str, *, after_cycles: int = 0, **kw: Any) -> None:
+    def inject(self, event: str, *, after_cycles: int = 0, on_force_entry: int | None = None, **kw: Any) -> None:
         """``protective_stop``, ``connection_loss``, ``ft_saturation`` (axis, value), ``nan_samples`` (n),
         ``stale`` (n), ``overrun`` (extra_s), ``emergency_stop`` or ``interrupt`` (Ctrl-C during waitPeriod),
-        ``after_cycles`` periods from now."""
-        self.events.append((self.cycles + after_cycles, event, kw))
+        ``after_cycles`` periods from now, or from the ``on_force_entry``-th entry into force mode (1 = first)."""
+        if on_force_entry is not None:
+            self._armed.append((on_force_entry, after_cycles, event, kw))
+        else:
+            self.events.append((self.cycles + after_cycles, event, kw))
+
+    def _force_entered(self) -> None:
+        self.force_entries += 1
+        for armed in [a for a in self._armed if a[0] == self.force_entries]:
+            self._armed.remove(armed)
+            self.inject(armed[2], after_cycles=armed[1], **armed[3])
 
     def advance(self, seconds: float) -> None:
         """Time passes with the host doing something else (no command), e.g. validating a recording."""
@@ -356,6 +367,8 @@ class FakeRTDEControlInterface(_Connects):
         if not self.ur._command("forceMode"):
             return False
         ur = self.ur
+        if ur.force is None:
+            ur._force_entered()
         s = ur.force["s"] if ur.force is not None else 0.0
         ur.force = {"frame": frame, "selection": sel, "wrench": wrench, "type": kind, "limits": limits,
                     "R": rotvec_to_matrix(frame[3:]), "s": s}

@@ -19,6 +19,7 @@ from ...planning.ur5e import QD_MAX, shared_model
 
 TWIST_LAG_S = 0.008  # joint-servo lag of the actual TCP twist behind the force-mode command
 STOP_TIME_S = 0.03  # deceleration time constant of servo_stop / force_mode_stop / protective stop
+QD_LIMIT = float(np.min(QD_MAX))  # the UR5e limits are the same on every joint (180 deg/s)
 JINV_REFRESH = 8  # cycles between Jacobian inversions (the arm moves < 0.1 mrad meanwhile)
 DLS_LAMBDA = 1e-3  # damped least squares near singularities
 
@@ -31,54 +32,64 @@ class Arm:
         self.fid = self.ur.tcp_id
         self.q = np.array(q0, dtype=float)
         self.qd = np.zeros(6)
-        self.twist = np.zeros(6)  # actual TCP twist (base frame), force-mode tracking state
+        self._tw = [0.0] * 6  # actual TCP twist (base frame), force-mode tracking state
         self._servo_prev: np.ndarray | None = None
         self._servo_vff = np.zeros(6)
         self._jinv = np.eye(6)
         self._jinv_age = JINV_REFRESH
-        self.p = np.zeros(3)
-        self.R = np.eye(3)
+        self.pl = (0.0, 0.0, 0.0)  # TCP position, base frame, as floats
+        self.Rl = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)  # TCP rotation, row-major floats
         self.update()
 
     # ---- kinematics ------------------------------------------------------------------------------------------
     def update(self) -> None:
         """Forward kinematics of the current q (pose of the TCP)."""
         pin.framesForwardKinematics(self.model, self.data, self.q)
-        M = self.data.oMf[self.fid]
-        self.p = M.translation.copy()
-        self.R = M.rotation.copy()
+        h = self.data.oMf[self.fid].homogeneous.reshape(-1).tolist()
+        self.pl = (h[3], h[7], h[11])
+        self.Rl = (h[0], h[1], h[2], h[4], h[5], h[6], h[8], h[9], h[10])
 
-    def pose(self) -> np.ndarray:
-        return np.concatenate([self.p, pin.log3(self.R)])
+    @property
+    def p(self) -> np.ndarray:
+        return np.array(self.pl)
+
+    @property
+    def R(self) -> np.ndarray:
+        return np.array(self.Rl).reshape(3, 3)
+
+    def pose(self) -> list[float]:
+        """[x, y, z, rx, ry, rz] (rotation vector with angle in [0, pi], as the UR reports it)."""
+        return [*self.pl, *pin.log3(self.data.oMf[self.fid].rotation).tolist()]
 
     def _refresh_jinv(self) -> None:
-        pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        J = pin.getFrameJacobian(self.model, self.data, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         self._jinv = J.T @ np.linalg.inv(J @ J.T + DLS_LAMBDA**2 * np.eye(6))
         self._jinv_age = 0
 
     def jacobian_condition(self) -> float:
-        pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        J = pin.getFrameJacobian(self.model, self.data, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         s = np.linalg.svd(J, compute_uv=False)
         return float(s[-1] / s[0])
 
     # ---- motion ----------------------------------------------------------------------------------------------
     def _integrate(self, qd: np.ndarray, dt: float) -> None:
-        peak = float(np.max(np.abs(qd) / QD_MAX))
+        peak = max(map(abs, qd.tolist())) / QD_LIMIT
         if peak > 1.0:
             qd = qd / peak
         self.qd = qd
         self.q = self.q + qd * dt
         self.update()
 
-    def step_twist(self, twist_cmd: np.ndarray, dt: float) -> None:
-        """Follow a commanded TCP twist [v, w] (base frame, about the TCP)."""
-        self.twist += (twist_cmd - self.twist) * (dt / (TWIST_LAG_S + dt))
+    def step_twist(self, twist_cmd, dt: float) -> None:
+        """Follow a commanded TCP twist [v, w] (base frame, about the TCP), 6 floats."""
+        a = dt / (TWIST_LAG_S + dt)
+        tw = self._tw
+        for i in range(6):
+            tw[i] += (twist_cmd[i] - tw[i]) * a
         if self._jinv_age >= JINV_REFRESH:
             self._refresh_jinv()
         self._jinv_age += 1
-        self._integrate(self._jinv @ self.twist, dt)
+        self._integrate(self._jinv @ np.array(tw), dt)
         self._servo_prev = None
 
     def step_servo(self, q_target: np.ndarray, lookahead: float, gain: float, dt: float) -> None:
@@ -92,7 +103,7 @@ class Arm:
         w = math.sqrt(max(gain, 1.0))
         acc = w * w * (q_target - self.q) + 2.0 * w * (self._servo_vff - self.qd)
         self._integrate(self.qd + acc * dt, dt)
-        self.twist[:] = 0.0
+        self._tw = [0.0] * 6
 
     def step_stop(self, dt: float) -> None:
         """Decelerate to rest and hold (servo_stop, force_mode_stop, protective stop, idle)."""
@@ -101,6 +112,6 @@ class Arm:
         qd = self.qd * math.exp(-dt / STOP_TIME_S)
         if float(np.max(np.abs(qd))) < 1e-7:
             qd = np.zeros(6)
-        self.twist[:] = 0.0
+        self._tw = [0.0] * 6
         self._servo_prev = None
         self._integrate(qd, dt)

@@ -1,18 +1,22 @@
 """UR force mode as the controller behaves: an admittance on the compliant axes, pose hold on the others.
 
-On each compliant axis of the task frame the TCP velocity obeys ``dv/dt = gain * K * (w_target - w_applied) - C * v``
-(``w_applied`` = what the tool exerts on the environment, the controller's view of the F/T sensor, delayed) and is
-clipped at the axis' speed limit. ``C`` grows with ``forceModeSetDamping`` (0: the TCP keeps its speed, 1: it stops
-at once), ``gain`` is ``forceModeSetGainScaling``. With the controller's delay and the arm's lag, stiff contact
-(a button's hard bottom, a lever at its stop) makes the loop ring at a few Hz, as in the paper's Fig. 2a and in the
-real LDG recording (Fy rings at 3.7 Hz, ``LDG/LDG_DOWN__LDG_DownNEW_2500_n144.csv`` samples 1000-2350).
-Non-compliant axes hold the pose they had when they became non-compliant.
+On each compliant axis of the task frame the TCP velocity obeys ``dv/dt = gain * K * (w_target - w_est) - C * v``
+and is clipped at the axis' speed limit. ``C`` grows with ``forceModeSetDamping`` (0: the TCP keeps its speed, 1: it
+stops at once), ``gain`` is ``forceModeSetGainScaling``. ``w_est`` is the controller's own view of the wrench the
+tool applies: the F/T reading after a transport delay, scaled and low-pass filtered. That lag is what makes the
+loop overshoot and ring: slowly (about 1 Hz) on a soft button spring, at a few Hz on stiff contact (a hard bottom, a
+lever at its stop), as in the paper's Fig. 2a. Non-compliant axes hold the pose they had when they became
+non-compliant. Force mode starts moving after a short start latency.
 
 Calibration (real files in ``../shared/data/arto_real/``), at the default damping 0.005 and gain scaling 1:
-- free-space speed per newton of wrench error: ``BUTTON/ATC_5__Butt_2N_800_n10.csv`` approaches at ~3 mm/s under
-  2 N (1.5 mm/s/N), ``BUTTON/AUTOBRAKE__Butt_10N_1000_n82.csv`` at ~12.5 mm/s under 10 N (1.25 mm/s/N);
-- the approach accelerates with a time constant of ~0.12 s (AUTOBRAKE 10N, first 0.3 s of the TCP z motion).
-The rotational admittance and the damping map away from 0.005 are assumptions (no real data), documented below.
+- free-space speed per newton of wrench error, fitted to the TCP motion before contact: 1.65 mm/s/N
+  (``BUTTON/ATC_5__Butt_2N_800_n10.csv``), 1.78 (``ATC_5__Butt_1N_800_n0.csv``), 1.20 (``AUTOBRAKE__Butt_10N``);
+  acceleration time constant 0.006-0.08 s; start latency 0.155-0.166 s in the ATC_5 files, none in AUTOBRAKE;
+- estimate gain: both real presses settle at 0.78x the command (ATC_5 2N: 1.56 N, AUTOBRAKE 10N: 7.6-7.8 N);
+- estimate lag: the presses overshoot before settling (AUTOBRAKE peaks at 11.6 N 0.85 s after contact and rings
+  near 1 Hz; ATC_5 keeps advancing at ~1 mm/s until 2.9 N, 1.5x its command); the real LDG pull-out rings at
+  3.7 Hz against its stop (``LDG/LDG_DOWN__LDG_DownNEW_2500_n144.csv`` samples 1000-2350).
+The rotational admittance and the damping map away from 0.005 are assumptions (no real data).
 """
 
 from __future__ import annotations
@@ -22,13 +26,15 @@ from collections import deque
 
 import numpy as np
 
-FREE_SPEED_PER_N = 1.4e-3  # m/s per N at the default damping
+FREE_SPEED_PER_N = 1.5e-3  # m/s per N at the default damping
 FREE_SPEED_PER_NM = 1.2  # rad/s per N m at the default damping (assumption)
 DEFAULT_DAMPING = 0.005
-C_MIN = 5.0  # 1/s at damping 0: a little dissipation remains (assumption)
-C_SLOPE = 667.0  # 1/s per unit damping: C(0.005) = 8.3/s (tau 0.12 s, fitted), C(1) = 672/s (stops in 1.5 ms)
+C_MIN = 15.0  # 1/s at damping 0: a little dissipation remains (assumption)
+C_SLOPE = 2000.0  # 1/s per unit damping: C(0.005) = 25/s (tau 0.04 s), C(1) = 2015/s (stops within a cycle)
 HOLD_GAIN = 20.0  # 1/s: correction of drift on the non-compliant translational axes
-CONTROL_DELAY_CYCLES = (3, 6)  # the controller's view of the wrench lags by 6-12 ms (assumption, sets Fig. 2a)
+CONTROL_DELAY_CYCLES = (3, 6)  # transport delay of the wrench into the controller, 6-12 ms (assumption)
+ESTIMATE_LAG_S = (0.12, 0.25)  # low-pass of the controller's wrench estimate (fitted to the overshoots above)
+START_LATENCY_S = (0.0, 0.16)  # force mode starts moving after this (ATC_5: 0.16 s, AUTOBRAKE: none)
 
 
 def damping_rate(damping: float) -> float:
@@ -52,10 +58,19 @@ class ForceMode:
     """One force-mode controller. The robot feeds it the commands and, each cycle, the wrench it measures."""
 
     def __init__(self, rng: np.random.Generator | None = None, *, delay_cycles: int | None = None,
-                 estimate_gain: float = 1.0, estimate_offset: np.ndarray | None = None) -> None:
+                 estimate_gain: float = 1.0, estimate_offset: np.ndarray | None = None,
+                 estimate_lag_s: float | None = None, start_latency_s: float | None = None) -> None:
         if delay_cycles is None:
             delay_cycles = int(rng.integers(CONTROL_DELAY_CYCLES[0], CONTROL_DELAY_CYCLES[1] + 1)) if rng else 4
         self.delay_cycles = int(delay_cycles)
+        if estimate_lag_s is None:
+            estimate_lag_s = float(rng.uniform(*ESTIMATE_LAG_S)) if rng else float(np.mean(ESTIMATE_LAG_S))
+        self.estimate_lag_s = float(estimate_lag_s)
+        if start_latency_s is None:
+            start_latency_s = float(rng.uniform(*START_LATENCY_S)) if rng else 0.0
+        self.start_latency_s = float(start_latency_s)
+        self._latency_left = 0.0
+        self._est = [0.0] * 6
         # the controller regulates on its own wrench estimate: F/T gain error and offset (force accuracy ~4 N)
         self.estimate_gain = float(estimate_gain)
         self.estimate_offset = [0.0] * 6 if estimate_offset is None else [float(v) for v in estimate_offset]
@@ -68,7 +83,7 @@ class ForceMode:
         self._late: dict[int, list] = {}  # axis -> [wrench, limit, travelled] while overrunning
         self._delay: deque = deque(maxlen=self.delay_cycles + 1)
         self._v = [0.0] * 6
-        self._frame_key: tuple | None = None
+        self._frame_key: list | None = None
         self._o = (0.0, 0.0, 0.0)
         self._R = rotvec_matrix(0.0, 0.0, 0.0)
         self._cmd = ((0,) * 6, [0.0] * 6, [0.0] * 6)  # the program's (selection, wrench, limits)
@@ -77,24 +92,25 @@ class ForceMode:
 
     # ---- commands --------------------------------------------------------------------------------------------
     def command(self, task_frame, selection, wrench, limits) -> None:
-        key = tuple(float(v) for v in task_frame)
+        key = list(task_frame)
         if key != self._frame_key:
             self._frame_key = key
-            self._o = key[:3]
-            self._R = rotvec_matrix(*key[3:6])
+            self._o = tuple(float(v) for v in key[:3])
+            self._R = rotvec_matrix(*(float(v) for v in key[3:6]))
             self._eff_sel = None  # recapture the hold reference in the new frame
-        sel = tuple(1 if s else 0 for s in selection)
-        wrench = [float(v) for v in wrench]
+        sel = tuple(selection)
+        wrench = list(wrench)
         if self.force_cap is not None:
             cap = self.force_cap
             for i in range(3):
                 if abs(wrench[i]) > cap:
                     wrench[i] = math.copysign(cap, wrench[i])
-        limits = [abs(float(v)) for v in limits]
+        limits = list(limits)
         if not self.active:
             self._v = [0.0] * 6
             self._eff_sel = None
             self._late.clear()
+            self._latency_left = self.start_latency_s
         elif self.late_stop:
             psel, pw, plim = self._cmd
             for axis in self.late_stop:
@@ -111,14 +127,18 @@ class ForceMode:
         self._late.clear()
 
     # ---- the control law -------------------------------------------------------------------------------------
-    def twist(self, p: np.ndarray, w_true: list, dt: float) -> np.ndarray:
+    def twist(self, p: tuple, w_true: list, dt: float) -> tuple:
         """Commanded TCP twist (base frame) for this cycle, from the wrench measured ``delay`` cycles ago."""
         g, eo = self.estimate_gain, self.estimate_offset
         self._delay.append([w * g + o for w, o in zip(w_true, eo)])
-        fx, fy, fz, tx, ty, tz = self._delay[0]
+        a = dt / (self.estimate_lag_s + dt)
+        est = self._est
+        for i, w in enumerate(self._delay[0]):
+            est[i] += (w - est[i]) * a
+        fx, fy, fz, tx, ty, tz = est
         R = self._R
         ox, oy, oz = self._o
-        px, py, pz = p.tolist()
+        px, py, pz = p
         dx, dy, dz = px - ox, py - oy, pz - oz
         # torque about the task origin: T + (p - o) x F
         tx += dy * fz - dz * fy
@@ -146,7 +166,7 @@ class ForceMode:
         for i in range(6):
             if sel[i]:
                 vi = (v[i] + dt * (kf if i < 3 else kt) * (wr[i] - app[i])) / den
-                li = lim[i]
+                li = abs(lim[i])
                 if vi > li:
                     vi = li
                 elif vi < -li:
@@ -162,12 +182,16 @@ class ForceMode:
                 entry[2] += abs(v[axis]) * dt
                 if entry[2] >= self.late_stop[axis]:
                     del self._late[axis]
+        if self._latency_left > 0.0:
+            self._latency_left -= dt
+            v[:] = [0.0] * 6
         vx, vy, vz, wx, wy, wz = v
-        return np.array((R[0] * vx + R[1] * vy + R[2] * vz, R[3] * vx + R[4] * vy + R[5] * vz,
-                         R[6] * vx + R[7] * vy + R[8] * vz, R[0] * wx + R[1] * wy + R[2] * wz,
-                         R[3] * wx + R[4] * wy + R[5] * wz, R[6] * wx + R[7] * wy + R[8] * wz))
+        return (R[0] * vx + R[1] * vy + R[2] * vz, R[3] * vx + R[4] * vy + R[5] * vz,
+                R[6] * vx + R[7] * vy + R[8] * vz, R[0] * wx + R[1] * wy + R[2] * wz,
+                R[3] * wx + R[4] * wy + R[5] * wz, R[6] * wx + R[7] * wy + R[8] * wz)
 
     def describe(self) -> dict:
         return {"delay_cycles": self.delay_cycles, "estimate_gain": self.estimate_gain,
+                "estimate_lag_s": self.estimate_lag_s, "start_latency_s": self.start_latency_s,
                 "estimate_offset": list(self.estimate_offset), "damping": self.damping,
                 "gain_scaling": self.gain_scaling}

@@ -42,6 +42,8 @@ REPEAT_PROB = 0.003
 # Assumptions (no real figure available): an unzeroed offset of a few N / tenths of N m that zero_ft_sensor removes,
 # a random-walk drift far below the noise over one action, and a sensor-frame quantisation step below the noise that
 # the rotation into the base frame hides (the real base-frame values show no step: smallest differences 1e-6 N).
+# With the noise 8x the step, quantisation error is uniform, white and independent of the signal (Widrow's
+# quantisation theorem), so it is applied as that additive noise (variance step^2 / 12) instead of rounding.
 BIAS_STD = (2.0, 2.0, 2.0, 0.15, 0.15, 0.15)
 DRIFT_STD_PER_SQRT_S = (0.02, 0.02, 0.02, 0.0008, 0.0008, 0.0008)
 QUANT_STEP = (0.02, 0.02, 0.02, 0.0005, 0.0005, 0.0005)
@@ -87,8 +89,8 @@ class Clock:
 class FTSensor:
     """Reported wrench = true contact wrench (base frame, on the tool) + crosstalk + bias - zero + drift + noise.
 
-    Quantised in the sensor (tool) frame, clipped at the sensor range. ``noise_scale`` is the domain-randomisation
-    knob on the fitted noise level. Sensor faults (saturation, NaN) are switched on by the robot's fault schedule.
+    Clipped at the sensor range. ``noise_scale`` is the domain-randomisation knob on the fitted noise level. Sensor
+    faults (saturation, NaN) are switched on by the robot's fault schedule.
     """
 
     def __init__(self, rng: np.random.Generator, *, noise_scale: float = 1.0, crosstalk: bool = True) -> None:
@@ -101,6 +103,7 @@ class FTSensor:
         # innovation std of the AR(1) part so its stationary variance is share * std^2
         self._ar_innov = std * np.sqrt(share) * np.sqrt(1.0 - self._pole**2)
         self._ar_state = rng.normal(0.0, 1.0, 6) * std * np.sqrt(share)
+        self._quant_std = np.asarray(QUANT_STEP) / math.sqrt(12.0)
         self._drift_std = np.asarray(DRIFT_STD_PER_SQRT_S)
         self._drift = np.zeros(6)
         self.bias = rng.normal(0.0, 1.0, 6) * np.asarray(BIAS_STD)
@@ -114,10 +117,9 @@ class FTSensor:
             c = rng.normal(0.0, 1.0, (3, 3))
             m[3:, :3] = c / np.linalg.norm(c) * arm * math.sqrt(3.0)
         self.mix = m
-        self._q = np.asarray(QUANT_STEP)
-        self._iq = 1.0 / self._q
-        self._lim = np.array([FORCE_RANGE_N] * 3 + [TORQUE_RANGE_NM] * 3)
-        self._rows: np.ndarray = np.zeros((0, 6))
+        self._mix = m.tolist()
+        self._offset = (self.bias - self.zero).tolist()
+        self._rows: list = []
         self._i = BLOCK
         self._dt = 0.002
         # sensor faults
@@ -126,49 +128,52 @@ class FTSensor:
 
     def _refill(self, dt: float) -> None:
         r = self.rng
-        white = r.standard_normal((BLOCK, 6)) * self._white_std
+        white = r.standard_normal((BLOCK, 6)) * self._white_std + r.standard_normal((BLOCK, 6)) * self._quant_std
         innov = r.standard_normal((BLOCK, 6)) * self._ar_innov
         ar = np.empty_like(innov)
         for ch in range(6):
             a = self._pole[ch]
-            ar[:, ch], zf = lfilter([1.0], [1.0, -a], innov[:, ch], zi=[a * self._ar_state[ch]])
+            ar[:, ch], _ = lfilter([1.0], [1.0, -a], innov[:, ch], zi=[a * self._ar_state[ch]])
             self._ar_state[ch] = ar[-1, ch]
         drift = self._drift + np.cumsum(r.standard_normal((BLOCK, 6)) * self._drift_std * math.sqrt(dt), axis=0)
         self._drift = drift[-1].copy()
-        self._rows = white + ar + drift
+        self._rows = (white + ar + drift).tolist()
         self._i = 0
 
-    def read(self, true_wrench: np.ndarray, rot6: np.ndarray, dt: float) -> np.ndarray:
-        """One reported sample. ``rot6`` = blockdiag(R, R) of the current tool orientation (for quantisation)."""
+    def read(self, w: list, dt: float) -> list:
+        """One reported sample (6 floats) for the true contact wrench ``w`` (6 floats, base frame)."""
         if self._i >= BLOCK:
             self._refill(dt)
-        w = self.mix @ true_wrench + self.bias + self._rows[self._i] - self.zero
+        row = self._rows[self._i]
         self._i += 1
-        local = rot6.T @ w
-        w = rot6 @ (np.round(local * self._iq) * self._q)
-        np.clip(w, -self._lim, self._lim, out=w)
+        off = self._offset
+        if w[0] or w[1] or w[2] or w[3] or w[4] or w[5]:
+            m = self._mix
+            out = [off[i] + row[i] + m[i][0] * w[0] + m[i][1] * w[1] + m[i][2] * w[2] + m[i][3] * w[3]
+                   + m[i][4] * w[4] + m[i][5] * w[5] for i in range(6)]
+            for i in range(6):
+                lim = FORCE_RANGE_N if i < 3 else TORQUE_RANGE_NM
+                if out[i] > lim:
+                    out[i] = lim
+                elif out[i] < -lim:
+                    out[i] = -lim
+        else:
+            out = [off[i] + row[i] for i in range(6)]
         if self.saturate_channel is not None:
             k = self.saturate_channel
-            w[k] = math.copysign(self._lim[k], w[k] if w[k] != 0 else 1.0)
+            out[k] = math.copysign(FORCE_RANGE_N if k < 3 else TORQUE_RANGE_NM, out[k] if out[k] != 0 else 1.0)
         if self.nan:
-            w[:] = np.nan
-        return w
+            out = [math.nan] * 6
+        return out
 
-    def zero_now(self, true_wrench: np.ndarray) -> None:
+    def zero_now(self, true_wrench) -> None:
         """zeroFtSensor: the current reading becomes the zero, noise included (the real files start 0.1-0.4 N off
         zero right after zeroing, e.g. Force_Y 0.39-0.46 N in ATC_5__Butt_2N_800_n10.csv)."""
         if self._i >= BLOCK:
             self._refill(self._dt)
-        self.zero = self.mix @ true_wrench + self.bias + self._rows[self._i]
+        self.zero = self.mix @ np.asarray(true_wrench, float) + self.bias + np.asarray(self._rows[self._i])
+        self._offset = (self.bias - self.zero).tolist()
 
     def describe(self) -> dict:
         return {"noise_scale": self.noise_scale, "bias": self.bias.tolist(),
                 "crosstalk_arm_m": float(np.linalg.norm(self.mix[3:, :3]) / math.sqrt(3.0))}
-
-
-def rot6(R: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    out = np.zeros((6, 6)) if out is None else out
-    out[:3, :3] = R
-    out[3:, 3:] = R
-    return out
-
