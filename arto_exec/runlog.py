@@ -18,6 +18,7 @@ Events (every line has ``event``, ``seq`` and ``time``, an ISO 8601 UTC timestam
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 from datetime import datetime, timezone
@@ -36,6 +37,8 @@ class RunLog:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(self.path, "a", encoding="utf-8")
+        # Held for the life of the run: ``reports recover`` skips a run whose log is still locked (alive).
+        fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         self._seq = 0
 
     def write(self, event: str, **fields: Any) -> dict[str, Any]:

@@ -63,7 +63,7 @@ class Sequencer:
     faults: dict[str, str] = field(default_factory=dict)  # step id -> fault name (simulator only)
     operator: str = ""
     model_dir: Path | None = None
-    run_id: str = field(default_factory=lambda: uuid.uuid4().hex[:8])
+    run_id: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
     validators: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -359,7 +359,8 @@ class Sequencer:
         return {
             "id": p.id, "title": p.title, "file": str(p.file), "sha256": p.sha256,
             "requirements": [{"id": r.id, "text": r.text} for r in p.requirements],
-            "steps": [{"id": s.id, "action": s.action, "component": s.component, "args": s.args, "expect": s.expect,
+            "steps": [{"id": s.id, "action": s.action, "component": s.component,
+                       "component_type": p.cockpit.components[s.component].type, "args": s.args, "expect": s.expect,
                        "requirement": s.requirement, "note": s.note, "retries": s.retries} for s in p.steps],
         }
 

@@ -113,11 +113,16 @@ def compile_run(work_dir: Path, archive_dir: Path, *, plugins: Any, signing_key:
     return final
 
 
-def compile_incomplete(archive_dir: Path, *, plugins: Any, signing_key: Path | None = None) -> list[Path]:
+def compile_incomplete(archive_dir: Path, *, plugins: Any = None, signing_key: Path | None = None) -> list[Path]:
     """Archive the working folders left in ``.incomplete`` by crashed runs (or crashed archiving).
 
     A folder whose run log another process holds locked (``fcntl.flock``, as a live run does) is left alone.
+    ``plugins`` defaults to the process-wide plugin manager.
     """
+    if plugins is None:
+        from ..plugins import get_plugins
+
+        plugins = get_plugins()
     root = Path(archive_dir) / INCOMPLETE_DIR
     out = []
     for work in sorted(root.iterdir()) if root.is_dir() else []:

@@ -122,8 +122,7 @@ def _summary(record: dict[str, Any]) -> str:
     dur = record.get("duration_s")
     return (f'<section id="summary"><h2>Summary</h2><table class="counts"><tr>{head}</tr>'
             f'<tr>{cells}<td class="num">{total}</td></tr></table>'
-            f"<p>Run outcome <span class=\"badge {_cls(record.get('outcome', ''))}\">"
-            f"{escape(record.get('outcome', ''))}</span>"
+            f"<p>Run outcome {_badge(record.get('outcome', ''))}"
             f"{'' if dur is None else f' · duration {dur:.1f} s'}"
             f" · exit code {escape(str(record.get('exit_code')))}</p></section>")
 

@@ -113,3 +113,33 @@ def limits(speed_xyz=(0.0, 0.0, 0.0), speed_rot=(0.0, 0.0, 0.0), selection=(0, 0
         else:
             out.append(DEV_LIMIT if i < 3 else ROT_LIMIT)
     return out
+
+
+def move_to(prog: Program, targets: dict[int, float], *, force: float = 6.0, gain: float = 4000.0,
+            speed: float = 0.02, tol: float = 3e-4, settle: int = 10, timeout_s: float = 1.5,
+            hold_axes: tuple[int, ...] = ()) -> bool:
+    """Free-space move of the TCP to component-frame coordinates ``{axis: displacement}`` (axes 0-2) with force mode:
+    a force proportional to the remaining distance (capped) on each moving axis, the others held. Returns whether
+    the target was reached (within ``tol`` for ``settle`` cycles) before the timeout."""
+    sel = [0, 0, 0, 0, 0, 0]
+    for a in targets:
+        sel[a] = 1
+    sel_t = tuple(sel)
+    lim = limits((speed, speed, speed), selection=sel_t)
+    wrench = [0.0] * 6
+    inside = 0
+    k0 = prog.k
+    while (prog.k - k0) * 0.002 < timeout_s:
+        pos = prog.pos()
+        done = True
+        for a, x in targets.items():
+            err = x - pos[a]
+            if abs(err) > tol:
+                done = False
+            f = gain * err
+            wrench[a] = force if f > force else (-force if f < -force else f)
+        inside = inside + 1 if done else 0
+        if inside >= settle:
+            return True
+        prog.cycle(sel_t, wrench, lim)
+    return False

@@ -2,10 +2,25 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
 from arto_exec.plugins import hookimpl
+from arto_exec.robot.sim.mechanism import Mechanism, Tool, implicit_step
+
+from ._program import Program, limits, move_to
+
+DEFAULT_THROW_DEG = 25.0
+DEFAULT_BAT_M = 0.018
+BAT_RADIUS_M = 0.003
+FINGER_RADIUS_M = 0.005  # the finger tool the program plans its sidestep for
+CLEARANCE_M = 0.002  # between finger and bat before the push
+ENGAGE_DEPTH_M = 0.003  # the finger pushes this far below the bat tip
+PUSH_SPEED = 0.015  # m/s
+PUSH_TIMEOUT_S = 2.0
+STALL_S = 0.4
+LIFT_M = 0.004  # above the bat tip after the push
 
 
 class Switch(PositionedType):
@@ -81,6 +96,225 @@ class Switch(PositionedType):
 
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.05, standoff=0.004)
+
+    # ---- geometry shared by the program and the mechanism ----
+    def angles(self, component) -> list[float]:
+        """Bat angle [rad] of each position, increasing along +x of the component."""
+        n = len(self.positions(component))
+        step = math.radians(float(component.params.get("throw_angle_deg", DEFAULT_THROW_DEG)))
+        return [step * (k - 0.5 * (n - 1)) for k in range(n)]
+
+    def actuate(self, ctx) -> None:
+        """Sidestep beside the bat, go down beside it, push it along x over centre, lift clear."""
+        comp = ctx.component
+        p = comp.params
+        force = self.command_force(comp, ctx.args)
+        L = float(p.get("bat_length_m", DEFAULT_BAT_M))
+        ang = self.angles(comp)
+        k0, k1 = self.index_of(comp, ctx.state), self.index_of(comp, ctx.args["to"])
+        d = 1.0 if k1 > k0 else -1.0
+        tip0 = L * math.sin(ang[k0])
+        prog = Program(ctx)
+        below = ctx.approach.standoff + ENGAGE_DEPTH_M
+        side = tip0 - d * (BAT_RADIUS_M + FINGER_RADIUS_M + CLEARANCE_M)
+        move_to(prog, {0: side, 2: 0.0}, timeout_s=1.5)
+        move_to(prog, {2: -below}, timeout_s=1.5)
+        # push: the tip must travel to the target angle (measured at the finger's height)
+        h = L - ENGAGE_DEPTH_M
+        travel = abs(h * (math.tan(ang[k1]) - math.tan(ang[k0]))) + 0.5 * (BAT_RADIUS_M + FINGER_RADIUS_M)
+        sel = (1, 0, 0, 0, 0, 0)
+        push = [d * force, 0.0, 0.0, 0.0, 0.0, 0.0]
+        lim = limits((PUSH_SPEED, 0.0, 0.0), selection=sel)
+        x0 = prog.pos()[0]
+        best, k_best, k_start, peak = 0.0, prog.k, prog.k, 0.0
+        while (prog.k - k_start) * 0.002 < PUSH_TIMEOUT_S:
+            s = prog.cycle(sel, push, lim)
+            moved = d * (prog.pos(s)[0] - x0)
+            peak = max(peak, -d * prog.reaction(s)[0])
+            if moved >= travel + CLEARANCE_M:
+                break
+            if moved > best + 1e-4:
+                best, k_best = moved, prog.k
+            elif (prog.k - k_best) * 0.002 > STALL_S:
+                break
+        prog.hold(25)
+        move_to(prog, {2: ctx.approach.standoff - ENGAGE_DEPTH_M + LIFT_M}, timeout_s=1.5)
+        prog.hold(50)
+        prog.finish()
+        prog.note(pushed_m=round(best, 5), peak_force_n=round(peak, 3))
+
+    def mechanism(self, component, rng, fault):
+        return SwitchMechanism(self, component, rng, fault)
+
+    # ---- data generation ----
+    sim_nominal_classes = (1, 2)
+
+    def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
+        """A randomised toggle (MIL-STD-1472 toggles: 3-15 N at the tip, 20-30 deg throw, 12-25 mm bat)."""
+        n = 3 if (target_class == 2 or rng.random() < 0.4) else 2
+        names = ["A", "B", "C"][:n]
+        throw = float(rng.uniform(2.5, 10.0))
+        command = throw * float(rng.uniform(1.5, 2.2))
+        params = {"positions": names, "throw_force_n": throw, "throw_angle_deg": float(rng.uniform(20.0, 30.0)),
+                  "bat_length_m": float(rng.uniform(0.012, 0.025)), "command_force_n": command}
+        if n == 3 and target_class == 2:
+            k0 = int(rng.choice([0, 2]))
+            k1 = 2 - k0
+        else:
+            k0 = int(rng.integers(n))
+            choices = [k for k in (k0 - 1, k0 + 1) if 0 <= k < n]
+            k1 = int(rng.choice(choices))
+        return {"params": params, "state": names[k0], "action": "toggle", "args": {"to": names[k1]},
+                "max_force_n": min(45.0, 2.5 * command + 5.0)}
+
+
+class SwitchMechanism(Mechanism):
+    """A bat on a pivot ``bat_length_m`` below its tip, with an over-centre spring between adjacent positions.
+
+    Between two positions the spring torque is ``-T sin(2 pi u)`` (u from 0 at one position to 1 at the next): it
+    holds the bat in either, resists up to ``T`` (``throw_force_n`` at the tip) and flips it past the midpoint.
+    Hard stops beyond the end positions. The finger pushes the bat's side at the height of the finger tip.
+    """
+
+    reach_m = 0.06
+
+    def __init__(self, ct: Switch, component, rng, fault=None) -> None:
+        super().__init__(component, rng)
+        self.ct = ct
+        p = component.params
+        self.L = float(p.get("bat_length_m", DEFAULT_BAT_M))
+        self.ang = ct.angles(component)
+        self.names = ct.positions(component)
+        self.drawn = {
+            "contact_stiffness_n_m": float(rng.uniform(5e3, 1.5e4)),  # finger, bat, pads in series
+            "friction_fraction": float(rng.uniform(0.02, 0.08)),  # pivot, of the throw torque
+            "bat_radius_m": float(rng.uniform(0.0025, 0.0035)),
+        }
+        self.k_c = self.drawn["contact_stiffness_n_m"]
+        self.r_b = self.drawn["bat_radius_m"]
+        self._set_torque(float(p["throw_force_n"]))
+        ret = p.get("spring_return_to")
+        self.momentary = self.names.index(str(ret)) if ret is not None and str(ret) in self.names else None
+        self.theta = self.ang[self.names.index(str(component.state))]
+        self.k_stop = 50.0  # N m/rad, end stops
+        self.start_index = self.index_now()
+        self.held_max = self.start_index
+        self._held_cycles = 0
+        if fault is not None:
+            self.set_fault(fault, rng)
+
+    def _set_torque(self, throw_force: float) -> None:
+        self.T = throw_force * self.L
+        self.friction = self.drawn["friction_fraction"] * self.T
+
+    def spring(self, th: float) -> tuple[float, float]:
+        """Resisting torque (positive pushes toward -theta) and its slope."""
+        a = self.ang
+        if th <= a[0]:
+            return self.k_stop * (th - a[0]), self.k_stop
+        if th >= a[-1]:
+            return self.k_stop * (th - a[-1]), self.k_stop
+        for i in range(len(a) - 1):
+            if th < a[i + 1]:
+                span = a[i + 1] - a[i]
+                u = (th - a[i]) / span
+                if self.momentary is not None and (i + 1 == self.momentary or i == self.momentary):
+                    # toward the momentary position the spring always pushes back to its neighbour
+                    sign = 1.0 if i + 1 == self.momentary else -1.0
+                    return sign * self.T * (0.3 + 0.7 * (u if sign > 0 else 1.0 - u)), 0.0
+                tau = self.T * math.sin(2.0 * math.pi * u)
+                return tau, self.T * 2.0 * math.pi / span * math.cos(2.0 * math.pi * u)
+        return 0.0, 0.0  # pragma: no cover
+
+    def step(self, tool: Tool):
+        u, v, w = self.local(tool.p)
+        r = tool.geometry.finger_radius_m + self.r_b
+        if abs(v) > r or w < -self.L or w > 0.0:
+            f_c = 0.0
+            hgt = 0.0
+        else:
+            hgt = max(w + self.L, 0.2 * self.L)
+        th = self.theta
+        side = 0.0
+        pen = 0.0
+        if hgt > 0.0:
+            xb = hgt * math.tan(th)
+            side = 1.0 if u > xb else -1.0
+            pen = r - abs(u - xb)
+        f_c = self.k_c * pen if pen > 0.0 else 0.0
+        # the finger on the +x side pushes the bat toward -theta: torque -f_c*h; on the -x side +f_c*h
+        tau_drive = -side * f_c * hgt
+        k_drive = self.k_c * hgt * hgt if f_c > 0.0 else 0.0
+        tau_s, k_s = self.spring(th)
+        self.theta = implicit_step(th, tau_drive, k_drive, tau_s, k_s, 0.002, tool.dt, self.friction)
+        if f_c > 0.0:
+            xb = hgt * math.tan(self.theta)
+            pen = r - abs(u - xb)
+            f_c = self.k_c * pen if pen > 0.0 else 0.0
+        self._track()
+        if f_c <= 0.0:
+            self.in_contact = False
+            return None
+        self.in_contact = True
+        # force on the finger along +x (finger on the +x side) or -x, applied on its side at the tip height
+        return self.wrench(side * f_c, 0.0, 0.0, -side * tool.geometry.finger_radius_m, 0.0, 0.0)
+
+    def index_now(self) -> int | None:
+        a = self.ang
+        tol = 0.25 * (a[1] - a[0])
+        for k, ak in enumerate(a):
+            if abs(self.theta - ak) < tol:
+                return k
+        return None
+
+    def _track(self) -> None:
+        k = self.index_now()
+        if k is not None and k != self.start_index:
+            self._held_cycles += 1
+            if self._held_cycles > 25 and abs(k - self.start_index) > abs(self.held_max - self.start_index):
+                self.held_max = k
+        else:
+            self._held_cycles = 0
+
+    def state(self):
+        k = self.index_now()
+        return None if k is None else self.component.params["positions"][k]
+
+    def begin_action(self) -> None:
+        self.start_index = self.index_now()
+        self.held_max = self.start_index
+        self._held_cycles = 0
+
+    def label(self, action, args, state_before) -> int:
+        start = self.names.index(str(state_before))
+        k = self.index_now()
+        if self.momentary is not None and self.held_max is not None:
+            k = self.held_max if k is None or abs(self.held_max - start) > abs(k - start) else k
+        if k is None:
+            return 0
+        return min(abs(k - start), 2)
+
+    def set_fault(self, name, rng, context=None) -> None:
+        context = context or {}
+        self.conditions = {}
+        self._set_torque(float(self.component.params["throw_force_n"]))
+        if name is None:
+            self.fault = None
+            return
+        command = self.ct.command_force(self.component, context.get("args") or {})
+        if name == "stuck":
+            self.friction = float(rng.uniform(3.0, 6.0)) * command * self.L
+        elif name == "stiff_spring":
+            self._set_torque(float(rng.uniform(1.6, 2.5)) * command)
+        elif name == "insufficient_force":
+            self.conditions = {"force_cap_n": float(rng.uniform(0.3, 0.6)) * float(self.component.params["throw_force_n"])}
+        else:
+            raise ValueError(f"switch has no fault {name!r}; known: {sorted(self.ct.faults)}")
+        self.fault = name
+
+    def describe(self):
+        return {"fault": self.fault, **self.drawn, "throw_torque_nm": self.T, "friction_nm": self.friction,
+                **({"force_cap_n": self.conditions["force_cap_n"]} if "force_cap_n" in self.conditions else {})}
 
 
 @hookimpl

@@ -75,9 +75,9 @@ class Arm:
     def _integrate(self, qd: np.ndarray, dt: float) -> None:
         peak = max(map(abs, qd.tolist())) / QD_LIMIT
         if peak > 1.0:
-            qd = qd / peak
+            qd /= peak
         self.qd = qd
-        self.q = self.q + qd * dt
+        self.q += qd * dt
         self.update()
 
     def step_twist(self, twist_cmd, dt: float) -> None:

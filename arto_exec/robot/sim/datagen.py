@@ -25,7 +25,8 @@ from ...actuation import ActuationContext
 from ...errors import RobotFault
 from ...procedure.model import Component
 from ...recording import SAMPLE_RATE_HZ, Recorder, Recording
-from ..supervisor import Limits, Supervisor
+from ..supervisor import Limits
+from .lean import LeanSupervisor
 from .mechanism import ToolGeometry
 from .robot import SimRobot
 
@@ -36,8 +37,8 @@ POSITION_ERROR_M = 0.0004  # std of the lateral approach error (planning, calibr
 NORMAL_ERROR_M = 0.0003  # std along the normal
 TILT_ERROR_RAD = math.radians(1.0)  # std of the panel normal against the tool axis
 FINGER_RADIUS_M = (0.004, 0.006)
-PAD_STIFFNESS_N_M = (0.8e4, 1.8e4)
-PAD_TORSION_NM_RAD = (1.2, 3.0)
+PAD_STIFFNESS_N_M = (1.5e4, 5e4)
+PAD_TORSION_NM_RAD = (8.0, 25.0)
 PAD_FRICTION = (0.7, 1.0)
 TCP_OFFSET_M = 0.20
 NOMINAL_SHARE = 0.5  # without --balanced: nominal actions, the rest spread over the type's mechanism faults
@@ -164,11 +165,11 @@ def run_scene(ct: Any, scene: Scene, robot: SimRobot, meta_extra: dict | None = 
     robot.set_fault(comp.id, scene.fault, action=scene.action, args=scene.args, state=scene.state)
     robot._run_unrecorded(lambda: robot.cycles >= 25, 1.0)  # at rest before zeroing, as after an approach
     robot.zero_ft_sensor()
-    p0 = robot.arm.p
+    p0 = np.array(robot.arm.pl)
     limits = Limits(max_force_n=float(comp.max_force_n), max_torque_nm=float(comp.max_torque_nm),
                     workspace_min=p0 - 0.5, workspace_max=p0 + 0.5)
     ctx = ActuationContext(robot=robot, component=comp, ctype=ct, action=scene.action, args=dict(scene.args),
-                           state=scene.state, approach=spec, supervisor=Supervisor(limits, comp.id),
+                           state=scene.state, approach=spec, supervisor=LeanSupervisor(limits, comp.id),
                            recorder=Recorder(4096))
     ctx.last = robot.state()
     t0 = robot.t

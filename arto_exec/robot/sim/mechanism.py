@@ -29,8 +29,9 @@ class ToolGeometry:
     """The tool as the mechanisms see it. Finger: a flat-ended cylinder on the TCP axis (3D-printed finger tool)."""
 
     finger_radius_m: float = 0.005
-    pad_stiffness_n_m: float = 1.2e4  # translational stiffness of the rubber-pad grasp (both pads)
-    pad_torsion_nm_rad: float = 2.0  # torsional stiffness of the pads about the tool axis
+    # rubber pads (shear modulus ~1 MPa, ~2 cm^2, ~2 mm thick: ~1e5 N/m each) in series with the printed fingertips
+    pad_stiffness_n_m: float = 3e4  # translational stiffness of the grasp (both pads)
+    pad_torsion_nm_rad: float = 15.0  # torsional stiffness about the tool axis on a ~25 mm knob
     pad_friction: float = 0.9  # rubber on plastic/metal
 
 
@@ -40,8 +41,8 @@ class Tool:
     __slots__ = ("p", "R", "grip_force", "gripper", "geometry", "dt", "t")
 
     def __init__(self, geometry: ToolGeometry | None = None) -> None:
-        self.p = np.zeros(3)  # TCP position, base frame
-        self.R = np.eye(3)  # TCP orientation, base frame
+        self.p = (0.0, 0.0, 0.0)  # TCP position, base frame (floats)
+        self.R = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)  # TCP orientation, base frame, row-major floats
         self.grip_force = 0.0  # normal force of the pads on a grasped object [N] (0: nothing held)
         self.gripper = 0.0  # 0 open .. 1 closed
         self.geometry = geometry or ToolGeometry()
@@ -68,10 +69,10 @@ class Mechanism:
         self.in_contact = False
 
     # ---- frames ----------------------------------------------------------------------------------------------
-    def local(self, p: np.ndarray) -> tuple[float, float, float]:
-        """TCP position in the component frame: Rc^T (p - o)."""
+    def local(self, p: tuple) -> tuple[float, float, float]:
+        """TCP position (3 floats, base frame) in the component frame: Rc^T (p - o)."""
         R = self._Rc
-        px, py, pz = p.tolist()
+        px, py, pz = p
         dx, dy, dz = px - self._ox, py - self._oy, pz - self._oz
         return (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz,
                 R[2] * dx + R[5] * dy + R[8] * dz)
@@ -88,9 +89,9 @@ class Mechanism:
                 R[6] * fx + R[7] * fy + R[8] * fz, R[0] * lx + R[1] * ly + R[2] * lz,
                 R[3] * lx + R[4] * ly + R[5] * lz, R[6] * lx + R[7] * ly + R[8] * lz]
 
-    def tool_angle(self, R: np.ndarray) -> float:
+    def tool_angle(self, R: tuple) -> float:
         """Rotation of the tool about the component normal: angle of the TCP x axis in the component x-y plane."""
-        xb0, xb1, xb2 = R[0, 0], R[1, 0], R[2, 0]
+        xb0, xb1, xb2 = R[0], R[3], R[6]
         Rc = self._Rc
         cx = Rc[0] * xb0 + Rc[3] * xb1 + Rc[6] * xb2
         cy = Rc[1] * xb0 + Rc[4] * xb1 + Rc[7] * xb2

@@ -17,8 +17,9 @@ from .arm import Arm
 from .faults import RobotFaultSchedule
 from .forcemode import ForceMode
 from .mechanism import GRIPPER_FORCE_N, GRIPPER_SPEED_M_S, GRIPPER_STROKE_M, Mechanism, Tool, ToolGeometry
-from .sensor import Clock, FTSensor, rot6
+from .sensor import Clock, FTSensor
 
+ZERO_WRENCH = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 BROAD_PHASE_CYCLES = 10  # how often the set of mechanisms near the tool is recomputed
 GRIPPER_SQUEEZE = 0.01  # fraction of the stroke the pads compress past first contact
 GRIPPER_MOVE_TIMEOUT_S = 3.0
@@ -141,13 +142,10 @@ class SimRobot:
         self.program_running = True
         self.payload = (0.0, (0.0, 0.0, 0.0))
         self.robot_fault: RobotFaultSchedule | None = None
-        self._w_true = [0.0] * 6
-        self._rot6 = rot6(self.arm.R)
-        self._rot_age = 0
-        self._reported = np.zeros(6)
+        self._w_true = ZERO_WRENCH
         self._state: RobotState | None = None
         self._pose = self.arm.pose()
-        self._reported = self.sensor.read(np.zeros(6), self._rot6, 0.002)
+        self._reported = self.sensor.read(self._w_true, 0.002)
         self.cycles = 0
 
     # ---- connection ------------------------------------------------------------------------------------------
@@ -174,9 +172,9 @@ class SimRobot:
         s = self._state
         if s is None:
             s = self._state = RobotState(
-                t=self.t, q=self.arm.q.copy(), qd=self.arm.qd.copy(), tcp_pose=self._pose.copy(),
-                tcp_force=self._reported.copy(), safety_mode=self.safety_mode, program_running=self.program_running,
-                connected=self.connected, gripper_position=self.gripper.pos)
+                t=self.t, q=self.arm.q.copy(), qd=self.arm.qd.copy(), tcp_pose=np.array(self._pose),
+                tcp_force=np.array(self._reported), safety_mode=self.safety_mode,
+                program_running=self.program_running, connected=self.connected, gripper_position=self.gripper.pos)
         return s
 
     def _advance(self) -> None:
@@ -185,7 +183,7 @@ class SimRobot:
         self.cycles += 1
         arm = self.arm
         if self.mode == "force":
-            arm.step_twist(self.fm.twist(arm.p, self._w_true, dt), dt)
+            arm.step_twist(self.fm.twist(arm.pl, self._w_true, dt), dt)
             if self.robot_fault is not None:
                 self.robot_fault.tick(self)
         elif self.mode == "servo":
@@ -194,25 +192,25 @@ class SimRobot:
         else:
             arm.step_stop(dt)
         tool = self.tool
-        tool.p, tool.R, tool.dt, tool.t = arm.p, arm.R, dt, self.t
+        tool.p, tool.R, tool.dt, tool.t = arm.pl, arm.Rl, dt, self.t
         near = self._nearby()
+        gripper = self.gripper
         width = None
         for m in near:
             width = m.grip_width(tool)
             if width is not None:
                 break
-        self.gripper.advance(dt, width)
-        tool.grip_force = self.gripper.grip_force()
-        tool.gripper = self.gripper.pos
-        w = [0.0] * 6
+        gripper.advance(dt, width)
+        tool.grip_force = gripper.grip_force()
+        tool.gripper = gripper.pos
+        w = ZERO_WRENCH
         for m in near:
             wm = m.step(tool)
             if wm is not None:
-                for i in range(6):
-                    w[i] += wm[i]
-            if m.conditions.get("gripper_opens"):
+                w = wm if w is ZERO_WRENCH else [a + b for a, b in zip(w, wm)]
+            if m.conditions and m.conditions.get("gripper_opens"):
                 m.conditions["gripper_opens"] = False
-                self.gripper.release_now()
+                gripper.release_now()
         self._w_true = w
         if repeat and self._state is not None:
             self._state = RobotState(t=self.t, q=self._state.q, qd=self._state.qd, tcp_pose=self._state.tcp_pose,
@@ -220,11 +218,7 @@ class SimRobot:
                                      program_running=self.program_running, connected=self.connected,
                                      gripper_position=self.gripper.pos)
             return
-        self._rot_age += 1
-        if self._rot_age >= BROAD_PHASE_CYCLES:
-            rot6(arm.R, self._rot6)
-            self._rot_age = 0
-        self._reported = self.sensor.read(np.array(w), self._rot6, dt)
+        self._reported = self.sensor.read(w, dt)
         self._pose = arm.pose()
         self._state = None
 
@@ -235,7 +229,7 @@ class SimRobot:
             if len(self._mech_list) == 0:
                 self._near = []
             else:
-                d = np.linalg.norm(self._origins - self.arm.p, axis=1)
+                d = np.linalg.norm(self._origins - np.array(self.arm.pl), axis=1)
                 self._near = [m for m, di, ri in zip(self._mech_list, d, self._reach) if di < ri or m.awake]
         return self._near
 
@@ -287,8 +281,8 @@ class SimRobot:
             self.mode = "idle"
 
     def zero_ft_sensor(self) -> None:
-        self.sensor.zero_now(np.array(self._w_true))
-        self._reported = self.sensor.read(np.array(self._w_true), self._rot6, 0.002)
+        self.sensor.zero_now(self._w_true)
+        self._reported = self.sensor.read(self._w_true, 0.002)
         self._state = None
         for m in self._mech_list:
             m.begin_action()
