@@ -100,6 +100,16 @@ class CollisionWorld:
             radii.append(r)
             joints += [self.parts[i].joint] * len(r)
             owner += [i] * len(r)
+        points, point_radii, point_joints = [], [], []
+        for i in moving:
+            pts, rad = self.parts[i].key_points()
+            points.append(pts)
+            point_radii += [rad] * len(pts)
+            point_joints += [self.parts[i].joint] * len(pts)
+        self.key_points = np.vstack(points)
+        self.key_radii = np.array(point_radii)
+        self.key_joint = np.array(point_joints)
+        self._key_groups = [(j, np.flatnonzero(self.key_joint == j)) for j in range(1, 7)]
         self.sphere_centres = np.vstack(centres)
         self.sphere_radii = np.concatenate(radii)
         self.sphere_joint = np.array(joints)
@@ -119,26 +129,32 @@ class CollisionWorld:
         outside = np.maximum(np.abs(local) - self.box_half[w], 0.0)
         return (np.linalg.norm(outside, axis=2) - radii).min(axis=1)
 
-    def sphere_positions(self, Q: np.ndarray) -> np.ndarray:
-        """World centres (N, S, 3) of the covering spheres of the moving parts."""
+    def _positions(self, Q: np.ndarray, local: np.ndarray, groups: list) -> np.ndarray:
         F = self.model.joint_frames_batch(Q)
-        X = np.empty((len(F), len(self.sphere_radii), 3))
-        for j, idx in self._joint_groups:
-            X[:, idx] = F[:, j, None, :3, 3] + self.sphere_centres[idx] @ F[:, j, :3, :3].transpose(0, 2, 1)
+        X = np.empty((len(F), len(local), 3))
+        for j, idx in groups:
+            X[:, idx] = F[:, j, None, :3, 3] + local[idx] @ F[:, j, :3, :3].transpose(0, 2, 1)
         return X
 
-    def displacement_bound(self, Q: np.ndarray, X: np.ndarray | None = None) -> np.ndarray:
+    def sphere_positions(self, Q: np.ndarray) -> np.ndarray:
+        """World centres (N, S, 3) of the covering spheres of the moving parts."""
+        return self._positions(Q, self.sphere_centres, self._joint_groups)
+
+    def displacement_bound(self, Q: np.ndarray) -> np.ndarray:
         """Upper bound (N-1,) on how far any point of the robot moves between consecutive configurations.
 
-        A point within a cover sphere moves at most the centre's displacement plus the sphere radius times the
-        rotation of its link, and that rotation is at most the sum of the joint changes up to the link.
+        A point of a part moves at most as far as the farthest of the part's key points plus the key radius times
+        the rotation of its link (``Part.key_points``); that rotation is at most the sum of the joint changes up to
+        the link.
         """
         Q = np.atleast_2d(Q)
         if len(Q) < 2:
             return np.zeros(0)
-        X = self.sphere_positions(Q) if X is None else X
-        turn = np.cumsum(np.abs(np.diff(Q, axis=0)), axis=1)[:, self.sphere_joint - 1]
-        move = np.linalg.norm(np.diff(X, axis=0), axis=2) + self.sphere_radii * turn
+        X = self._positions(Q, self.key_points, self._key_groups)
+        move = np.linalg.norm(np.diff(X, axis=0), axis=2)
+        if self.key_radii.any():
+            turn = np.cumsum(np.abs(np.diff(Q, axis=0)), axis=1)[:, self.key_joint - 1]
+            move += self.key_radii * turn
         return move.max(axis=1)
 
     def checker(self, target: str | None = None) -> "Checker":

@@ -44,6 +44,24 @@ class Part:
             return pin.utils.rotate("x", -np.pi / 2)
         return np.eye(3)
 
+    def key_points(self) -> tuple[np.ndarray, float]:
+        """Points (joint frame) whose motion bounds the motion of the whole part, and the radius around them.
+
+        Every point of a box is a convex combination of its corners, every point of a capsule one of its segment
+        ends plus at most the radius: a point of the part moves at most as far as the farthest key point plus
+        radius times the rotation of the part.
+        """
+        R = self.rotation()
+        if self.kind == "capsule":
+            r, length = self.dims
+            local = np.array([[0.0, 0.0, -length / 2], [0.0, 0.0, length / 2]])
+            radius = r
+        else:
+            half = np.asarray(self.dims) / 2
+            local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+            radius = 0.0
+        return local @ R.T + np.asarray(self.center), radius
+
     def cover_spheres(self) -> tuple[np.ndarray, np.ndarray]:
         """Spheres (centres in the joint frame, radii) whose union contains the part: for clearance lower bounds."""
         R = self.rotation()

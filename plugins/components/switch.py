@@ -16,11 +16,14 @@ DEFAULT_BAT_M = 0.018
 BAT_RADIUS_M = 0.003
 FINGER_RADIUS_M = 0.005  # the finger tool the program plans its sidestep for
 CLEARANCE_M = 0.002  # between finger and bat before the push
-ENGAGE_DEPTH_M = 0.003  # the finger pushes this far below the bat tip
+ENGAGE_DEPTH_M = 0.002  # the finger pushes this far below the bat tip
+MOVE_FORCE = 12.0  # N, free-space moves (about 18 mm/s)
 PUSH_SPEED = 0.015  # m/s
 PUSH_TIMEOUT_S = 2.0
 STALL_S = 0.4
 LIFT_M = 0.004  # above the bat tip after the push
+PAST_MIDPOINT = 0.35  # how far past the over-centre point the push goes, as a share of the rest of the throw
+STOP_FORCE_RATIO = 2.5  # the bat is against its stop (or jammed): stop pushing
 
 
 class Switch(PositionedType):
@@ -115,13 +118,18 @@ class Switch(PositionedType):
         d = 1.0 if k1 > k0 else -1.0
         tip0 = L * math.sin(ang[k0])
         prog = Program(ctx)
-        below = ctx.approach.standoff + ENGAGE_DEPTH_M
+        # below the tip as it stands now (a tilted bat's tip is lower; it only rises on the way to the other side)
+        depth = ENGAGE_DEPTH_M + L * (1.0 - math.cos(ang[k0]))
+        below = ctx.approach.standoff + depth
         side = tip0 - d * (BAT_RADIUS_M + FINGER_RADIUS_M + CLEARANCE_M)
-        move_to(prog, {0: side, 2: 0.0}, timeout_s=1.5)
-        move_to(prog, {2: -below}, timeout_s=1.5)
-        # push: the tip must travel to the target angle (measured at the finger's height)
-        h = L - ENGAGE_DEPTH_M
-        travel = abs(h * (math.tan(ang[k1]) - math.tan(ang[k0]))) + 0.5 * (BAT_RADIUS_M + FINGER_RADIUS_M)
+        move_to(prog, {0: side, 2: 0.0}, force=MOVE_FORCE, timeout_s=3.0)
+        move_to(prog, {2: -below}, force=MOVE_FORCE, timeout_s=2.0)
+        # push the bat past the midpoint before the target (measured at the finger's height); the over-centre spring
+        # takes it the rest of the way, so pushing further would only press it against its stop
+        h = L - depth
+        mid = 0.5 * (ang[k1 - int(d)] + ang[k1])
+        travel = CLEARANCE_M + h * (abs(math.tan(mid) - math.tan(ang[k0]))
+                                    + PAST_MIDPOINT * abs(math.tan(ang[k1]) - math.tan(mid)))
         sel = (1, 0, 0, 0, 0, 0)
         push = [d * force, 0.0, 0.0, 0.0, 0.0, 0.0]
         lim = limits((PUSH_SPEED, 0.0, 0.0), selection=sel)
@@ -130,15 +138,16 @@ class Switch(PositionedType):
         while (prog.k - k_start) * 0.002 < PUSH_TIMEOUT_S:
             s = prog.cycle(sel, push, lim)
             moved = d * (prog.pos(s)[0] - x0)
-            peak = max(peak, -d * prog.reaction(s)[0])
-            if moved >= travel + CLEARANCE_M:
+            resist = -d * prog.reaction(s)[0]
+            peak = max(peak, resist)
+            if moved >= travel or resist > STOP_FORCE_RATIO * force:
                 break
             if moved > best + 1e-4:
                 best, k_best = moved, prog.k
             elif (prog.k - k_best) * 0.002 > STALL_S:
                 break
         prog.hold(25)
-        move_to(prog, {2: ctx.approach.standoff - ENGAGE_DEPTH_M + LIFT_M}, timeout_s=1.5)
+        move_to(prog, {2: LIFT_M - ctx.approach.standoff}, force=MOVE_FORCE, timeout_s=2.0)
         prog.hold(50)
         prog.finish()
         prog.note(pushed_m=round(best, 5), peak_force_n=round(peak, 3))
@@ -154,7 +163,7 @@ class Switch(PositionedType):
         n = 3 if (target_class == 2 or rng.random() < 0.4) else 2
         names = ["A", "B", "C"][:n]
         throw = float(rng.uniform(2.5, 10.0))
-        command = throw * float(rng.uniform(1.5, 2.2))
+        command = throw * float(rng.uniform(1.8, 2.5))
         params = {"positions": names, "throw_force_n": throw, "throw_angle_deg": float(rng.uniform(20.0, 30.0)),
                   "bat_length_m": float(rng.uniform(0.012, 0.025)), "command_force_n": command}
         if n == 3 and target_class == 2:
@@ -197,6 +206,7 @@ class SwitchMechanism(Mechanism):
         self.momentary = self.names.index(str(ret)) if ret is not None and str(ret) in self.names else None
         self.theta = self.ang[self.names.index(str(component.state))]
         self.k_stop = 50.0  # N m/rad, end stops
+        self._above = True
         self.start_index = self.index_now()
         self.held_max = self.start_index
         self._held_cycles = 0
@@ -229,12 +239,19 @@ class SwitchMechanism(Mechanism):
     def step(self, tool: Tool):
         u, v, w = self.local(tool.p)
         r = tool.geometry.finger_radius_m + self.r_b
-        if abs(v) > r or w < -self.L or w > 0.0:
-            f_c = 0.0
+        th = self.theta
+        tip_x, tip_z = self.L * math.sin(th), self.L * (math.cos(th) - 1.0)
+        over = abs(v) <= r and abs(u - tip_x) < r
+        if w > tip_z or not over:
+            self._above = w > tip_z
+        if over and self._above and w <= tip_z:
+            # the finger came down onto the tip: it rests on it (the pivot takes the load)
+            self.in_contact = True
+            return self.wrench(0.0, 0.0, self.k_c * (tip_z - w))
+        if abs(v) > r or w < -self.L or w > tip_z:
             hgt = 0.0
         else:
             hgt = max(w + self.L, 0.2 * self.L)
-        th = self.theta
         side = 0.0
         pen = 0.0
         if hgt > 0.0:
