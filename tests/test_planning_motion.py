@@ -25,7 +25,7 @@ def cockpit(plugins, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def approaches(cockpit, plugins):
-    """Approach and retract of every component of the demo cockpit, from the home pose."""
+    """Approach, retract and approach spec of every component of the demo cockpit, from the home pose."""
     planner = Planner(cockpit, margin=MARGIN, speed_factor=0.25)
     states = cockpit.initial_states()
     out = {}
@@ -33,7 +33,7 @@ def approaches(cockpit, plugins):
         ct = plugins.component_types[comp.type]
         spec = ct.approach(comp, next(iter(ct.actions)), {})
         plan = planner.plan_approach(cockpit.home_q, comp, states, spec)
-        out[comp.id] = (plan, planner.plan_retract(plan.q_standoff, comp, states, spec))
+        out[comp.id] = (plan, planner.plan_retract(plan.q_standoff, comp, states, spec), spec)
     return out
 
 
@@ -52,7 +52,7 @@ def assert_within_limits(traj: Trajectory, limits: Limits) -> None:
 def test_every_component_approach_passes_the_dense_check(cockpit, approaches):
     states = cockpit.initial_states()
     free = DenseChecker(cockpit, states, margin=MARGIN)
-    for cid, (plan, retract) in approaches.items():
+    for cid, (plan, retract, _) in approaches.items():
         near = DenseChecker(cockpit, states, margin=MARGIN, target=cid)
         assert len(free.colliding(plan.move.q)) == 0, (cid, "move")
         assert len(near.colliding(plan.entry.q)) == 0, (cid, "entry")
@@ -62,26 +62,24 @@ def test_every_component_approach_passes_the_dense_check(cockpit, approaches):
 
 def test_dense_check_sees_the_contact_the_planner_allows_only_on_the_line(cockpit, approaches):
     states = cockpit.initial_states()
-    plan, _ = approaches["FCU_ALT"]  # grasped: the finger tool ends on the knob cap
+    plan = approaches["FCU_ALT"][0]  # grasped: the finger tool ends on the knob cap
     assert len(DenseChecker(cockpit, states, margin=MARGIN).colliding(plan.entry.q[-1:])) == 1
     assert len(DenseChecker(cockpit, states, margin=MARGIN, target="FCU_ALT").colliding(plan.entry.q[-1:])) == 0
 
 
 def test_samples_respect_the_scaled_joint_limits(cockpit, approaches):
     limits = Limits.ur5e(0.25)
-    for plan, retract in approaches.values():
+    for plan, retract, _ in approaches.values():
         for traj in (plan.move, plan.entry, retract):
             assert_within_limits(traj, limits)
             assert np.allclose(np.diff(traj.t), 0.002)
             assert np.all(traj.qd[[0, -1]] == 0)  # starts and ends at rest
 
 
-def test_approach_ends_at_the_standoff_pose_with_the_tool_into_the_panel(cockpit, plugins, approaches):
+def test_approach_ends_at_the_standoff_pose_with_the_tool_into_the_panel(cockpit, approaches):
     planner = Planner(cockpit)
-    for cid, (plan, _) in approaches.items():
+    for cid, (plan, _, spec) in approaches.items():
         comp = cockpit.components[cid]
-        ct = plugins.component_types[comp.type]
-        spec = ct.approach(comp, next(iter(ct.actions)), {})
         p, R = planner.ur.fk(plan.q_standoff)
         np.testing.assert_allclose(p, comp.contact_point() + comp.normal * spec.standoff, atol=1e-6)
         np.testing.assert_allclose(R[:, 2], -comp.normal, atol=1e-6)
@@ -92,12 +90,10 @@ def test_approach_ends_at_the_standoff_pose_with_the_tool_into_the_panel(cockpit
         assert fig["path_length_rad"] > 0 and fig["duration_s"] > 0 and fig["planning_time_ms"] > 0
 
 
-def test_entry_and_retract_are_straight_tcp_lines_along_the_normal(cockpit, plugins, approaches):
+def test_entry_and_retract_are_straight_tcp_lines_along_the_normal(cockpit, approaches):
     planner = Planner(cockpit)
-    for cid, (plan, retract) in approaches.items():
+    for cid, (plan, retract, spec) in approaches.items():
         comp = cockpit.components[cid]
-        ct = plugins.component_types[comp.type]
-        spec = ct.approach(comp, next(iter(ct.actions)), {})
         for traj in (plan.entry, retract):
             tcp = planner.ur.tcp_positions_batch(traj.q)
             off = tcp - tcp[0]
@@ -166,7 +162,7 @@ def test_a_lever_that_moved_is_an_obstacle_where_it_stands(cockpit, plugins):
 def test_home_move_and_stationary_move(cockpit, approaches):
     planner = Planner(cockpit)
     states = cockpit.initial_states()
-    plan, retract = approaches["SPEED_BRAKE"]
+    plan, retract, _ = approaches["SPEED_BRAKE"]
     home = planner.move(retract.q[-1], cockpit.home_q, states)
     np.testing.assert_array_equal(home.q[-1], cockpit.home_q)
     still = planner.move(cockpit.home_q, cockpit.home_q, states)
@@ -181,3 +177,19 @@ def test_a_goal_inside_a_panel_is_refused_with_the_body_named(cockpit):
     sols, _ = planner.ik.solve(pedestal.center, R_down, cockpit.home_q, cockpit.home_q)  # the tool in the box
     with pytest.raises(PlanningError, match=r"collision with pedestal at the goal configuration \(robot finger"):
         planner.move(cockpit.home_q, sols[0].q, cockpit.initial_states())
+
+
+def test_the_arm_can_always_back_out_of_a_press(cockpit, approaches):
+    """An actuation may end nearer the panel than the contact margin; the retract must still get the arm out."""
+    planner = Planner(cockpit)
+    states = cockpit.initial_states()
+    plan, _, spec = approaches["AUTOBRAKE_LO"]
+    comp = cockpit.components["AUTOBRAKE_LO"]
+    p_deep, R = planner.tool_pose(comp, "off", spec, -0.005)  # pressed 5 mm: the tip 1 mm from the panel face
+    with pytest.raises(PlanningError, match="collision with main_panel at the end of"):
+        planner.line(plan.q_pre, p_deep, R, states, target=comp.id)
+    q_deep = planner.ik.refine(plan.q_standoff, p_deep, R)
+    retract = planner.plan_retract(q_deep, comp, states, spec)
+    out = (planner.ur.fk(retract.q[-1])[0] - comp.contact_point()) @ comp.normal
+    assert out == pytest.approx(spec.approach_distance, abs=1e-6)
+    assert len(DenseChecker(cockpit, states, margin=MARGIN).colliding(retract.q[-1:])) == 0

@@ -89,39 +89,38 @@ class CollisionWorld:
             if b >= self.n_parts:
                 self.world_pair[a, b - self.n_parts] = k
         self._init_bounds(moving)
-        self._checkers: dict[tuple, Checker] = {}
+        self._checkers: dict[tuple[str | None, bool], Checker] = {}
 
-    # ---- sphere covers: resolution and clearance bounds in numpy -------------------------------------------------
+    # ---- numpy bounds: key points (how far the robot moves) and cover spheres (how near it comes) ------------------
     def _init_bounds(self, moving: list[int]) -> None:
         centres, radii, joints, owner = [], [], [], []
-        for i in moving:
-            c, r = self.parts[i].cover_spheres()
-            centres.append(c)
-            radii.append(r)
-            joints += [self.parts[i].joint] * len(r)
-            owner += [i] * len(r)
         points, point_radii, point_joints = [], [], []
         for i in moving:
-            pts, rad = self.parts[i].key_points()
+            part = self.parts[i]
+            c, r = part.cover_spheres()
+            centres.append(c)
+            radii.append(r)
+            joints += [part.joint] * len(r)
+            owner += [i] * len(r)
+            pts, rad = part.key_points()
             points.append(pts)
             point_radii += [rad] * len(pts)
-            point_joints += [self.parts[i].joint] * len(pts)
+            point_joints += [part.joint] * len(pts)
         self.key_points = np.vstack(points)
         self.key_radii = np.array(point_radii)
         self.key_joint = np.array(point_joints)
-        self._key_groups = [(j, np.flatnonzero(self.key_joint == j)) for j in range(1, 7)]
         self.sphere_centres = np.vstack(centres)
         self.sphere_radii = np.concatenate(radii)
         self.sphere_joint = np.array(joints)
-        self.sphere_owner = np.array(owner)
-        self.sphere_starts = np.flatnonzero(np.r_[True, np.diff(self.sphere_owner) != 0])
+        self.sphere_starts = np.flatnonzero(np.r_[True, np.diff(owner) != 0])  # first sphere of each part
         self.moving_parts = np.array(moving)
+        self._key_groups = _joint_slices(self.key_joint)
+        self._sphere_groups = _joint_slices(self.sphere_joint)
         self.box_centres = np.array([ob.center for ob in self.obstacles]).reshape(-1, 3)
         self.box_rot = np.array([ob.rotation for ob in self.obstacles]).reshape(-1, 3, 3)
         self.box_half = np.array([ob.size / 2 for ob in self.obstacles]).reshape(-1, 3)
         extent = np.einsum("wij,wj->wi", np.abs(self.box_rot), self.box_half)  # axis-aligned half extents
         self.box_lo, self.box_hi = self.box_centres - extent, self.box_centres + extent
-        self._joint_groups = [(j, np.flatnonzero(self.sphere_joint == j)) for j in range(1, 7)]
 
     def sphere_box_bound(self, X: np.ndarray, radii: np.ndarray, w: int) -> np.ndarray:
         """Lower bound (N,) of the distance between spheres X (N, k, 3) and obstacle ``w``."""
@@ -130,15 +129,15 @@ class CollisionWorld:
         return (np.linalg.norm(outside, axis=2) - radii).min(axis=1)
 
     def _positions(self, Q: np.ndarray, local: np.ndarray, groups: list) -> np.ndarray:
-        F = self.model.joint_frames_batch(Q)
-        X = np.empty((len(F), len(local), 3))
-        for j, idx in groups:
-            X[:, idx] = F[:, j, None, :3, 3] + local[idx] @ F[:, j, :3, :3].transpose(0, 2, 1)
+        R, t = self.model.joint_rotations_translations(Q)
+        X = np.empty((len(R), len(local), 3))
+        for j, rows in groups:
+            X[:, rows] = (R[:, j] @ local[rows].T).transpose(0, 2, 1) + t[:, j, None]
         return X
 
     def sphere_positions(self, Q: np.ndarray) -> np.ndarray:
         """World centres (N, S, 3) of the covering spheres of the moving parts."""
-        return self._positions(Q, self.sphere_centres, self._joint_groups)
+        return self._positions(Q, self.sphere_centres, self._sphere_groups)
 
     def displacement_bound(self, Q: np.ndarray) -> np.ndarray:
         """Upper bound (N-1,) on how far any point of the robot moves between consecutive configurations.
@@ -157,18 +156,37 @@ class CollisionWorld:
             move += self.key_radii * turn
         return move.max(axis=1)
 
-    def checker(self, target: str | None = None) -> "Checker":
-        """The checker for free motion (``target`` None) or for the straight line in to/out of ``target``."""
-        if target not in self._checkers:
+    def checker(self, target: str | None = None, *, leaving: bool = False) -> "Checker":
+        """The checker for free motion (``target`` None) or for the straight line in to/out of ``target``.
+
+        ``leaving``: the line backs straight out along the normal of ``target``, so the end effector only gains
+        distance from that control's panel; it is not checked against it (an actuation may end closer to the panel
+        than the contact margin, and the arm must still be able to back out).
+        """
+        key = (target, leaving and target is not None)
+        if key not in self._checkers:
             resolution = FREE_RESOLUTION_M if target is None else LINE_RESOLUTION_M
-            self._checkers[target] = Checker(self, target, resolution)
-        return self._checkers[target]
+            self._checkers[key] = Checker(self, target, resolution, leaving=key[1])
+        return self._checkers[key]
+
+
+def _joint_slices(joint_of: np.ndarray) -> list[tuple[int, slice]]:
+    """Contiguous rows per joint (parts are listed base to tool, so each joint's rows are one block)."""
+    out = []
+    for j in range(1, 7):
+        rows = np.flatnonzero(joint_of == j)
+        if len(rows):
+            if np.any(np.diff(rows) != 1):
+                raise ValueError("robot parts must be listed in joint order")
+            out.append((j, slice(int(rows[0]), int(rows[-1]) + 1)))
+    return out
 
 
 class Checker:
     """Collision checks with one set of allowances, on its own Pinocchio data and broadphase pool."""
 
-    def __init__(self, world: CollisionWorld, target: str | None, resolution_m: float) -> None:
+    def __init__(self, world: CollisionWorld, target: str | None, resolution_m: float, *,
+                 leaving: bool = False) -> None:
         self.world = world
         self.target = target
         self.resolution_m = resolution_m
@@ -189,7 +207,7 @@ class Checker:
                     k = world.world_pair[i, w]
                     if k < 0 or not part.tool:
                         continue
-                    if touch:
+                    if touch or leaving:
                         self.active[k] = False
                         self.gdata.deactivateCollisionPair(int(k))
                     else:
@@ -231,7 +249,7 @@ class Checker:
                 found.append((d, world.names[a], world.names[b]))
         return [(a, b) for _, a, b in sorted(found)]
 
-    def clearance(self, Q: np.ndarray, X: np.ndarray | None = None) -> Clearance:
+    def clearance(self, Q: np.ndarray) -> Clearance:
         """Exact minimum distance between the robot and the cockpit over the configurations Q.
 
         Branch and bound: the configurations are taken in chunks; the axis-aligned box swept by each part over a
@@ -243,7 +261,7 @@ class Checker:
         Q = np.atleast_2d(np.asarray(Q, float))
         if len(world.obstacles) == 0 or len(Q) == 0 or not np.isfinite(self._lb_mask).any():
             return Clearance(float("inf"), 0, "", "")
-        X = world.sphere_positions(Q) if X is None else X
+        X = world.sphere_positions(Q)
         r = world.sphere_radii[None, :, None]
         starts = np.arange(0, len(Q), CLEARANCE_CHUNK)
         lo = np.minimum.reduceat(np.minimum.reduceat(X - r, starts, axis=0), world.sphere_starts, axis=1)

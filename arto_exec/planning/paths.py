@@ -22,7 +22,7 @@ RES_JOINT_RAD = np.deg2rad(1.0)
 RES_SLACK = 0.95
 RRT_STEP_RAD = 0.4  # longest tree edge (largest joint change)
 RRT_MAX_NODES = 4000
-SHORTCUT_TRIES = 12
+SHORTCUT_TRIES = 24
 
 
 def _subdivide(s0: np.ndarray, parts: np.ndarray) -> np.ndarray:
@@ -195,10 +195,8 @@ def rrt_connect(edges: EdgeChecker, qa: np.ndarray, qb: np.ndarray, lo: np.ndarr
     return None
 
 
-def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generator,
-             tries: int = SHORTCUT_TRIES) -> list[np.ndarray]:
-    """Greedy shortcutting (farthest visible vertex first), then random shortcuts between points on the path."""
-    path = [np.asarray(q, float) for q in path]
+def _skip_vertices(edges: EdgeChecker, path: list[np.ndarray]) -> list[np.ndarray]:
+    """From each vertex, jump to the farthest later vertex it sees in a straight line."""
     out = [path[0]]
     i = 0
     while i < len(path) - 1:
@@ -207,7 +205,14 @@ def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generato
             j -= 1
         out.append(path[j])
         i = j
-    path = out
+    return out
+
+
+def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generator,
+             tries: int = SHORTCUT_TRIES) -> list[np.ndarray]:
+    """Vertex skipping, random shortcuts between points on the path, then vertex skipping again (every waypoint
+    is a stop of the rest-to-rest timing, so the last pass also removes the ones the random cuts left behind)."""
+    path = _skip_vertices(edges, [np.asarray(q, float) for q in path])
     for _ in range(tries):
         if len(path) < 3:
             break
@@ -222,7 +227,7 @@ def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generato
         qv = path[kv] + (path[kv + 1] - path[kv]) * ((v - cum[kv]) / max(seg[kv], 1e-15))
         if edges.free(qu, qv):
             path = path[: ku + 1] + [qu, qv] + path[kv + 1:]
-    return path
+    return _skip_vertices(edges, path)
 
 
 def path_length(path: np.ndarray) -> float:

@@ -29,7 +29,7 @@ LINE_TOLERANCE_M = 2e-4  # largest TCP deviation from the straight line allowed 
 LINE_BRANCH_JUMP_RAD = 0.3  # a larger joint change between knots means the IK left its branch
 ROTATION_RADIUS_M = 0.1  # a rotation of the tool counts as this radius times the angle in a line's length
 APPROACH_CANDIDATES = 2  # blocked pre-approach solutions tried with RRT-Connect, nearest first
-SAMPLING_BOX_RAD = np.pi  # RRT samples within the endpoints' joint box widened by this
+SAMPLING_BOX_RAD = np.pi / 2  # RRT samples within the endpoints' joint box widened by this
 
 
 class Planner:
@@ -122,15 +122,18 @@ class Planner:
 
     # ---- straight TCP lines ---------------------------------------------------------------------------------------
     def line(self, q_start, p_goal, R_goal, states: Mapping[str, Any], target: str | None = None, *,
-             what: str = "the straight line") -> Trajectory:
-        """A straight TCP line from where q_start puts the tool to (p_goal, R_goal); ``target`` may be touched."""
+             what: str = "the straight line", leaving: bool = False) -> Trajectory:
+        """A straight TCP line from where q_start puts the tool to (p_goal, R_goal); ``target`` may be touched.
+
+        ``leaving``: the line backs out along the target's normal (see ``CollisionWorld.checker``).
+        """
         t0 = time.perf_counter()
         qa = np.asarray(q_start, float)
         p0, R0 = self.ur.fk(qa)
         p1, R1 = np.asarray(p_goal, float), np.asarray(R_goal, float)
         rot = pin.log3(R0.T @ R1)
         length = max(float(np.linalg.norm(p1 - p0)), ROTATION_RADIUS_M * float(np.linalg.norm(rot)))
-        checker = self.world(states).checker(target)
+        checker = self.world(states).checker(target, leaving=leaving)
         if length < 1e-9:
             c = checker.clearance(qa[None])
             return Trajectory.stationary(qa, c.distance_m, (c.part, c.body), _ms(t0))
@@ -149,6 +152,7 @@ class Planner:
             raise PlanningError(f"unreachable: {what} cannot be followed within "
                                 f"{LINE_TOLERANCE_M * 1e3:.1f} mm", code="unreachable")
         samples = self._time_line(spline, length)
+        samples.q[0], samples.q[-1] = qa, knots[-1]  # exactly where the arm is and the IK solution of the goal
         sel = sample_selection(checker.world, samples.q, checker.resolution_m)
         hit = _first_hit(checker, samples.q[sel])
         if hit is not None:
@@ -179,7 +183,6 @@ class Planner:
             t, s, sd, sdd = time_scalar(length, v, a, j)
             dq, ddq = d1(s), d2(s)
             samples = Samples(t, spline(s), dq * sd[:, None], ddq * (sd ** 2)[:, None] + dq * sdd[:, None])
-            samples.q[0], samples.q[-1] = spline(0.0), spline(length)
             jerk = np.diff(samples.qdd, axis=0) / np.diff(t)[:, None] if len(t) > 1 else np.zeros((1, 6))
             ratio = max(np.max(np.abs(samples.qd) / self.limits.velocity),
                         np.sqrt(np.max(np.abs(samples.qdd) / self.limits.acceleration)),
@@ -237,11 +240,12 @@ class Planner:
             self._ik(p_so, R, q_start, f"the standoff pose of {component.id}")  # the standoff pose is the cause
             raise
         free = self.world(states).checker()
+        pose_errors: list[PlanningError] = []
         errors: list[PlanningError] = []
         clear = []
         for sol in candidates:
             if free.collides(sol.q):
-                errors.append(_collision(free, sol.q, f"at the pre-approach pose of {component.id}"))
+                pose_errors.append(_collision(free, sol.q, f"at the pre-approach pose of {component.id}"))
             else:
                 clear.append(sol.q)
         # The nearest free pre-approach solution whose straight joint path is free, else the nearest ones through
@@ -260,7 +264,10 @@ class Planner:
                         errors.append(exc)
                     continue
                 return ApproachPlan(move, entry, q_pre.copy(), entry.q[-1].copy(), _ms(t0))
-        if errors and errors[0].code == "unreachable":
+        if not errors:  # every arm configuration at the pre-approach pose collides: name the nearest one's body
+            first = pose_errors[0]
+            raise PlanningError(f"{first.reason}, in all {len(candidates)} arm configurations", code=first.code)
+        if errors[0].code == "unreachable":
             self._ik(p_so, R, q_start, f"the standoff pose of {component.id}")
         raise errors[0]
 
@@ -271,7 +278,7 @@ class Planner:
         p, R = self.ur.fk(q_now)
         out = spec.approach_distance - float((p - component.position) @ component.normal)
         return self.line(q_now, p + component.normal * max(out, 0.0), R, states, target=component.id,
-                         what=f"the retract line from {component.id}")
+                         what=f"the retract line from {component.id}", leaving=True)
 
     # ---- preflight --------------------------------------------------------------------------------------------------
     def preflight(self, procedure: Procedure, types: Mapping[str, Any]) -> dict[str, dict[str, Any]]:

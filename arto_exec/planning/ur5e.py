@@ -104,23 +104,32 @@ class UR5e:
         The same chain as the Pinocchio model (its joint placements, revolute about z), vectorized over N so that
         resolution and clearance bounds over a whole trajectory cost one numpy pass instead of N Python calls.
         """
+        R, t = self.joint_rotations_translations(Q)
+        out = np.zeros((len(R), 7, 4, 4))
+        out[:, :, :3, :3] = R
+        out[:, :, :3, 3] = t
+        out[:, :, 3, 3] = 1.0
+        return out
+
+    def joint_rotations_translations(self, Q) -> tuple[np.ndarray, np.ndarray]:
+        """Rotations (N, 7, 3, 3) and origins (N, 7, 3) of the universe and joint frames (see joint_frames_batch)."""
         Q = np.atleast_2d(np.asarray(Q, float))
         n = len(Q)
         c, s = np.cos(Q)[:, :, None, None], np.sin(Q)[:, :, None, None]
         local = c * self._rz_cos + s * self._rz_sin + self._rz_const  # (N, 6, 3, 3): origin rotation @ Rz(q)
-        out = np.zeros((n, 7, 4, 4))
-        out[:, :, 3, 3] = 1.0
-        out[:, 0, :3, :3] = np.eye(3)
+        R = np.empty((n, 7, 3, 3))
+        t = np.empty((n, 7, 3))
+        R[:, 0] = np.eye(3)
+        t[:, 0] = 0.0
         for j in range(6):
-            R_prev = out[:, j, :3, :3]
-            out[:, j + 1, :3, 3] = R_prev @ self._joint_origins[j, :3, 3] + out[:, j, :3, 3]
-            out[:, j + 1, :3, :3] = R_prev @ local[:, j]
-        return out
+            t[:, j + 1] = R[:, j] @ self._joint_origins[j, :3, 3] + t[:, j]
+            R[:, j + 1] = R[:, j] @ local[:, j]
+        return R, t
 
     def tcp_positions_batch(self, Q) -> np.ndarray:
         """TCP positions (N, 3) for configurations Q (N, 6)."""
-        F = self.joint_frames_batch(Q)
-        return F[:, 6, :3, :3] @ self._tcp_in_joint6[:3] + F[:, 6, :3, 3]
+        R, t = self.joint_rotations_translations(Q)
+        return R[:, 6] @ self._tcp_in_joint6 + t[:, 6]
 
 
 @lru_cache(maxsize=8)

@@ -7,6 +7,8 @@ from typing import Any
 from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
 from arto_exec.plugins import hookimpl
 
+from ._lever import LeverMechanism, actuate_lever
+
 
 class Flap(PositionedType):
     name = "flap"
@@ -76,6 +78,64 @@ class Flap(PositionedType):
 
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
+
+    def command_force(self, component, args) -> float:
+        return self.commanded_load(component, None, args)[0]
+
+    def target_index(self, component, args, start: int) -> int:
+        """Index of the commanded position; without one, the next position (the way a fault is sized)."""
+        target = args.get(self.target_key) if args else None
+        if target is not None and str(target) in self.positions(component):
+            return self.index_of(component, target)
+        return start + 1 if start + 1 < len(self.positions(component)) else start - 1
+
+    def lateral(self, component) -> tuple[float, float]:
+        p = component.params
+        gate = float(p["gate_force_n"])
+        resist = float(p.get("friction_n", 0.15 * gate)) + float(p.get("detent_force_n", 0.3 * gate))
+        return 1.8 * resist + 5.0, LATERAL_SPEED
+
+    def actuate(self, ctx) -> None:
+        comp = ctx.component
+        force = self.command_force(comp, ctx.args)
+        lateral_force, speed = self.lateral(comp)
+        actuate_lever(ctx, force=force, lift=float(comp.params["lift_m"]), lateral_force=lateral_force,
+                      lateral_speed=speed)
+
+    def mechanism(self, component, rng, fault):
+        p = component.params
+        gate = float(p["gate_force_n"])
+        return LeverMechanism(self, component, rng, fault, unlock_force=gate, lift=float(p["lift_m"]),
+                              friction=float(p.get("friction_n", 0.15 * gate)),
+                              detent=float(p.get("detent_force_n", 0.3 * gate)))
+
+    @staticmethod
+    def lever_label(mech, start: int, target: int) -> int:
+        if not mech.unlocked():
+            return 0
+        return 2 if mech.index_now() == target else 1
+
+    # ---- data generation ----
+    sim_nominal_classes = (2,)
+
+    def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
+        """A randomised FLAP lever: 3-5 gates 20-30 mm apart, 12-30 N gate force (commands stay below the F/T
+        sensor's 50 N range), 8-15 mm lift (no public figures: around the demo cockpit's estimates)."""
+        n = int(rng.integers(3, 6))
+        spacing = float(rng.uniform(0.020, 0.030))
+        gate = float(rng.uniform(12.0, 30.0))
+        params = {"positions": [str(i) for i in range(n - 1)] + ["FULL"],
+                  "offsets_m": [spacing * i for i in range(n)], "gate_force_n": gate,
+                  "lift_m": float(rng.uniform(0.008, 0.015)), "detent_force_n": gate * float(rng.uniform(0.2, 0.5)),
+                  "friction_n": gate * float(rng.uniform(0.08, 0.2)),
+                  "command_force_n": gate * float(rng.uniform(1.4, 1.7))}
+        k0 = int(rng.integers(n))
+        k1 = k0 + 1 if (k0 + 1 < n and (k0 == 0 or rng.random() < 0.5)) else k0 - 1
+        return {"params": params, "state": params["positions"][k0], "action": "set",
+                "args": {"position": params["positions"][k1]}, "max_force_n": 50.0}
+
+
+LATERAL_SPEED = 0.012  # m/s, as in FLAP/0_1__FLAP_1400_n0.csv (the TCP moves 12 mm/s along x)
 
 
 @hookimpl

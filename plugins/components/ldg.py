@@ -7,6 +7,8 @@ from typing import Any
 from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
 from arto_exec.plugins import hookimpl
 
+from ._lever import ABRUPT_SPEED, LeverMechanism, actuate_lever
+
 
 class LandingGear(PositionedType):
     name = "ldg"
@@ -81,6 +83,58 @@ class LandingGear(PositionedType):
 
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
+
+    def command_force(self, component, args) -> float:
+        return self.commanded_load(component, None, args)[0]
+
+    def target_index(self, component, args, start: int) -> int:
+        """Index of the commanded position; without one, the next position (the way a fault is sized)."""
+        target = args.get(self.target_key) if args else None
+        if target is not None and str(target) in self.positions(component):
+            return self.index_of(component, target)
+        return start + 1 if start + 1 < len(self.positions(component)) else start - 1
+
+    def actuate(self, ctx) -> None:
+        comp = ctx.component
+        p = comp.params
+        unlock = float(p["unlock_force_n"])
+        spring = float(p.get("spring_force_n", 0.3 * unlock))
+        actuate_lever(ctx, force=self.command_force(comp, ctx.args), lift=float(p["pull_out_m"]),
+                      lateral_force=spring + 0.1 * unlock + 30.0, lateral_speed=LATERAL_SPEED)
+
+    def mechanism(self, component, rng, fault):
+        p = component.params
+        unlock = float(p["unlock_force_n"])
+        return LeverMechanism(self, component, rng, fault, unlock_force=unlock, lift=float(p["pull_out_m"]),
+                              friction=0.1 * unlock, detent=0.0, spring=float(p.get("spring_force_n", 0.3 * unlock)))
+
+    @staticmethod
+    def lever_label(mech, start: int, target: int) -> int:
+        if not mech.unlocked():
+            return 0
+        if mech.index_now() != target:
+            return 1
+        return 2 if mech.seat_speed > ABRUPT_SPEED else 3
+
+    # ---- data generation ----
+    sim_nominal_classes = (3,)
+
+    def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
+        """A randomised gear lever: 80-120 mm travel UP-DOWN, 20-32 N unlock force (commands stay below the
+        F/T sensor's 50 N range), 10-25 mm pull-out."""
+        unlock = float(rng.uniform(20.0, 32.0))
+        travel = float(rng.uniform(0.08, 0.12))
+        params = {"positions": ["UP", "DOWN"], "offsets_m": [0.0, travel], "unlock_force_n": unlock,
+                  "pull_out_m": float(rng.uniform(0.010, 0.025)),
+                  "spring_force_n": unlock * float(rng.uniform(0.2, 0.45)),
+                  "command_force_n": unlock * float(rng.uniform(1.35, 1.5))}
+        k0 = int(rng.integers(2))
+        return {"params": params, "state": params["positions"][k0], "action": "set",
+                "args": {"position": params["positions"][1 - k0]},
+                "max_force_n": 50.0}
+
+
+LATERAL_SPEED = 0.04  # m/s: the gear lever's long travel in ~2.5 s, within the real 2500-3000 sample recordings
 
 
 @hookimpl

@@ -7,6 +7,8 @@ from typing import Any
 from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
 from arto_exec.plugins import hookimpl
 
+from ._lever import LeverMechanism, actuate_lever
+
 
 class SpeedBrake(PositionedType):
     name = "speedbrake"
@@ -70,6 +72,71 @@ class SpeedBrake(PositionedType):
 
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
+
+    def command_force(self, component, args) -> float:
+        return self.commanded_load(component, None, args)[0]
+
+    def target_index(self, component, args, start: int) -> int:
+        """Index of the commanded position; without one, the next position (the way a fault is sized)."""
+        target = args.get(self.target_key) if args else None
+        if target is not None and str(target) in self.positions(component):
+            return self.index_of(component, target)
+        return start + 1 if start + 1 < len(self.positions(component)) else start - 1
+
+    def actuate(self, ctx) -> None:
+        comp = ctx.component
+        p = comp.params
+        unlock = float(p["unlock_force_n"])
+        resist = float(p.get("friction_n", 0.15 * unlock)) + float(p.get("detent_force_n", 0.4 * unlock))
+        actuate_lever(ctx, force=self.command_force(comp, ctx.args), lift=float(p["lift_m"]),
+                      lateral_force=1.8 * resist + 5.0, lateral_speed=LATERAL_SPEED)
+
+    def mechanism(self, component, rng, fault):
+        p = component.params
+        unlock = float(p["unlock_force_n"])
+        return LeverMechanism(self, component, rng, fault, unlock_force=unlock, lift=float(p["lift_m"]),
+                              friction=float(p.get("friction_n", 0.15 * unlock)),
+                              detent=float(p.get("detent_force_n", 0.4 * unlock)))
+
+    @staticmethod
+    def lever_label(mech, start: int, target: int) -> int:
+        if not mech.unlocked():
+            return 0
+        d = 1 if target > start else -1
+        k = mech.index_now()
+        if k is None:  # left between detents: where is it against the target?
+            s = (mech.s - mech.gates[target]) * (1 if mech.gates[target] > mech.gates[start] else -1)
+            return 2 if s > 0 else 1
+        if k == target:
+            return 3
+        if (k - start) * d < 0:
+            return 0  # moved the wrong way
+        return 2 if (k - target) * d > 0 else 1
+
+    # ---- data generation ----
+    sim_nominal_classes = (3,)
+
+    def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
+        """A randomised speed brake: RET / 1/2 / FULL 30-50 mm apart, 10-25 N unlock force, 5-12 mm lift."""
+        unlock = float(rng.uniform(10.0, 25.0))
+        spacing = float(rng.uniform(0.030, 0.050))
+        params = {"positions": ["RET", "1/2", "FULL"], "offsets_m": [0.0, spacing, 2 * spacing],
+                  "unlock_force_n": unlock, "lift_m": float(rng.uniform(0.005, 0.012)),
+                  "detent_force_n": unlock * float(rng.uniform(0.3, 0.6)),
+                  "friction_n": unlock * float(rng.uniform(0.1, 0.25)),
+                  "command_force_n": unlock * float(rng.uniform(1.4, 1.8))}
+        if fault == "overshoot":
+            k0 = int(rng.choice([0, 2]))
+            k1 = 1
+        else:
+            k0 = int(rng.integers(3))
+            k1 = int(rng.choice([k for k in range(3) if k != k0]))
+        return {"params": params, "state": params["positions"][k0], "action": "set",
+                "args": {"position": params["positions"][k1]},
+                "max_force_n": 50.0}
+
+
+LATERAL_SPEED = 0.02  # m/s (SPEED/12_F__FLAP_1500_n0.csv moves 13 mm/s; a little faster keeps ~1500-1800 samples)
 
 
 @hookimpl

@@ -15,15 +15,16 @@ DEFAULT_THROW_DEG = 25.0
 DEFAULT_BAT_M = 0.018
 BAT_RADIUS_M = 0.003
 FINGER_RADIUS_M = 0.005  # the finger tool the program plans its sidestep for
-CLEARANCE_M = 0.002  # between finger and bat before the push
+CLEARANCE_M = 0.003  # between finger and bat before the push (covers pose error and part tolerances)
 ENGAGE_DEPTH_M = 0.002  # the finger pushes this far below the bat tip
 MOVE_FORCE = 12.0  # N, free-space moves (about 18 mm/s)
 PUSH_SPEED = 0.015  # m/s
-PUSH_TIMEOUT_S = 2.0
+PUSH_TIMEOUT_S = 4.0
 STALL_S = 0.4
 LIFT_M = 0.004  # above the bat tip after the push
 PAST_MIDPOINT = 0.35  # how far past the over-centre point the push goes, as a share of the rest of the throw
 STOP_FORCE_RATIO = 2.5  # the bat is against its stop (or jammed): stop pushing
+CONTACT_RATIO = 0.12  # of the commanded force: the finger has reached the bat
 
 
 class Switch(PositionedType):
@@ -128,19 +129,24 @@ class Switch(PositionedType):
         # takes it the rest of the way, so pushing further would only press it against its stop
         h = L - depth
         mid = 0.5 * (ang[k1 - int(d)] + ang[k1])
-        travel = CLEARANCE_M + h * (abs(math.tan(mid) - math.tan(ang[k0]))
-                                    + PAST_MIDPOINT * abs(math.tan(ang[k1]) - math.tan(mid)))
+        travel = h * (abs(math.tan(mid) - math.tan(ang[k0])) + PAST_MIDPOINT * abs(math.tan(ang[k1]) - math.tan(mid)))
         sel = (1, 0, 0, 0, 0, 0)
         push = [d * force, 0.0, 0.0, 0.0, 0.0, 0.0]
         lim = limits((PUSH_SPEED, 0.0, 0.0), selection=sel)
         x0 = prog.pos()[0]
+        x_contact = None
         best, k_best, k_start, peak = 0.0, prog.k, prog.k, 0.0
         while (prog.k - k_start) * 0.002 < PUSH_TIMEOUT_S:
             s = prog.cycle(sel, push, lim)
             moved = d * (prog.pos(s)[0] - x0)
             resist = -d * prog.reaction(s)[0]
             peak = max(peak, resist)
-            if moved >= travel or resist > STOP_FORCE_RATIO * force:
+            if x_contact is None:
+                if resist > CONTACT_RATIO * force:
+                    x_contact = moved  # the bat is reached: from here on it turns with the finger
+                elif moved > travel + 3.0 * CLEARANCE_M + 0.01:
+                    break  # nothing there
+            elif moved - x_contact >= travel or resist > STOP_FORCE_RATIO * force:
                 break
             if moved > best + 1e-4:
                 best, k_best = moved, prog.k

@@ -40,6 +40,7 @@ FINGER_RADIUS_M = (0.004, 0.006)
 PAD_STIFFNESS_N_M = (1.5e4, 5e4)
 PAD_TORSION_NM_RAD = (8.0, 25.0)
 PAD_FRICTION = (0.7, 1.0)
+CENTRING_STIFFNESS_N_M = (2e3, 8e3)
 TCP_OFFSET_M = 0.20
 NOMINAL_SHARE = 0.5  # without --balanced: nominal actions, the rest spread over the type's mechanism faults
 
@@ -132,10 +133,12 @@ def scene_for(ct: Any, sc: dict, rng: np.random.Generator, *, fault: str | None 
     tool = ToolGeometry(finger_radius_m=float(rng.uniform(*FINGER_RADIUS_M)),
                         pad_stiffness_n_m=float(rng.uniform(*PAD_STIFFNESS_N_M)),
                         pad_torsion_nm_rad=float(rng.uniform(*PAD_TORSION_NM_RAD)),
-                        pad_friction=float(rng.uniform(*PAD_FRICTION)))
+                        pad_friction=float(rng.uniform(*PAD_FRICTION)),
+                        centring_stiffness_n_m=float(rng.uniform(*CENTRING_STIFFNESS_N_M)))
     drawn = {"q0": q.tolist(), "pose_error_m": err.tolist(), "normal": Rc[:, 2].tolist(),
              "tool": {"finger_radius_m": tool.finger_radius_m, "pad_stiffness_n_m": tool.pad_stiffness_n_m,
-                      "pad_torsion_nm_rad": tool.pad_torsion_nm_rad, "pad_friction": tool.pad_friction}}
+                      "pad_torsion_nm_rad": tool.pad_torsion_nm_rad, "pad_friction": tool.pad_friction,
+                      "centring_stiffness_n_m": tool.centring_stiffness_n_m}}
     return Scene(comp, q, sc["action"], sc["args"], sc["state"], fault, intent_class, tool, drawn)
 
 

@@ -27,7 +27,7 @@ from collections import deque
 import numpy as np
 
 FREE_SPEED_PER_N = 1.5e-3  # m/s per N at the default damping
-FREE_SPEED_PER_NM = 1.2  # rad/s per N m at the default damping (assumption)
+FREE_SPEED_PER_NM = 3.0  # rad/s per N m at the default damping (assumption)
 DEFAULT_DAMPING = 0.005
 C_MIN = 15.0  # 1/s at damping 0: a little dissipation remains (assumption)
 C_SLOPE = 2000.0  # 1/s per unit damping: C(0.005) = 25/s (tau 0.04 s), C(1) = 2015/s (stops within a cycle)
@@ -78,9 +78,6 @@ class ForceMode:
         self.gain_scaling = 1.0
         self.active = False
         self.force_cap: float | None = None  # fault: the controller delivers at most this force per axis
-        # fault: axis -> extra travel [m or rad] the controller keeps driving after the program stops pushing on it
-        self.late_stop: dict[int, float] = {}
-        self._late: dict[int, list] = {}  # axis -> [wrench, limit, travelled] while overrunning
         self._delay: deque = deque(maxlen=self.delay_cycles + 1)
         self._v = [0.0] * 6
         self._frame_key: list | None = None
@@ -109,22 +106,13 @@ class ForceMode:
         if not self.active:
             self._v = [0.0] * 6
             self._eff_sel = None
-            self._late.clear()
             self._latency_left = self.start_latency_s
-        elif self.late_stop:
-            psel, pw, plim = self._cmd
-            for axis in self.late_stop:
-                was = psel[axis] and pw[axis] != 0.0
-                now = sel[axis] and wrench[axis] != 0.0
-                if was and not now and axis not in self._late:
-                    self._late[axis] = [pw[axis], plim[axis], 0.0]
         self._cmd = (sel, wrench, limits)
         self.active = True
 
     def stop(self) -> None:
         self.active = False
         self._v = [0.0] * 6
-        self._late.clear()
 
     # ---- the control law -------------------------------------------------------------------------------------
     def twist(self, p: tuple, w_true: list, dt: float) -> tuple:
@@ -150,11 +138,6 @@ class ForceMode:
                -(R[2] * fx + R[5] * fy + R[8] * fz), -(R[0] * tx + R[3] * ty + R[6] * tz),
                -(R[1] * tx + R[4] * ty + R[7] * tz), -(R[2] * tx + R[5] * ty + R[8] * tz))
         sel, wr, lim = self._cmd
-        if self._late:
-            sel, wr, lim = list(sel), list(wr), list(lim)
-            for axis, (w, li, _) in self._late.items():
-                sel[axis], wr[axis], lim[axis] = 1, w, li
-            sel = tuple(sel)
         if sel != self._eff_sel:
             self._ref = list(x)  # the axes that turn non-compliant hold where they are now
             self._eff_sel = sel
@@ -176,12 +159,6 @@ class ForceMode:
                 v[i] = HOLD_GAIN * (self._ref[i] - x[i])
             else:
                 v[i] = 0.0
-        if self._late:
-            for axis in list(self._late):
-                entry = self._late[axis]
-                entry[2] += abs(v[axis]) * dt
-                if entry[2] >= self.late_stop[axis]:
-                    del self._late[axis]
         if self._latency_left > 0.0:
             self._latency_left -= dt
             v[:] = [0.0] * 6

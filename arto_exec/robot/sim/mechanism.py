@@ -33,6 +33,9 @@ class ToolGeometry:
     pad_stiffness_n_m: float = 3e4  # translational stiffness of the grasp (both pads)
     pad_torsion_nm_rad: float = 15.0  # torsional stiffness about the tool axis on a ~25 mm knob
     pad_friction: float = 0.9  # rubber on plastic/metal
+    # across the fingers an off-centre part is pressed by one pad first: the printed fingertips bend (real knob
+    # clamps show 2-3 N, KNOB/ECAM__KNOB_CLAMPthenZERO_REAL_OPEN163_-2N_800_n127.csv)
+    centring_stiffness_n_m: float = 5e3
 
 
 class Tool:
@@ -163,6 +166,7 @@ class PadGrip:
             if not self.engaged:
                 self.engaged = True
                 self.anchor = [h - t for h, t in zip(handle, tool_local)]
+                self.anchor[1] = 0.0  # the fingers close along the component y axis and centre the part
                 self.angle_anchor = handle_angle - tool_angle
         else:
             self.engaged = False
@@ -176,6 +180,12 @@ class PadGrip:
         g = tool.geometry
         return 2.0 * g.pad_friction * tool.grip_force * radius
 
+    @staticmethod
+    def stiffness(tool: Tool) -> tuple[float, float, float]:
+        """Per component axis: shear of the pads along x and z, the fingers' bending across them (y)."""
+        g = tool.geometry
+        return g.pad_stiffness_n_m, g.centring_stiffness_n_m, g.pad_stiffness_n_m
+
     def target(self, tool_local: tuple) -> tuple[float, float, float]:
         """Where the pads pull the handle to (unloaded handle position)."""
         a = self.anchor
@@ -187,11 +197,11 @@ class PadGrip:
         n = math.sqrt(force[0] ** 2 + force[1] ** 2 + force[2] ** 2)
         if n > fmax:
             s = fmax / n
-            k = tool.geometry.pad_stiffness_n_m
+            k = self.stiffness(tool)
             force = [f * s for f in force]
             # the anchor moves so the spring force equals the clipped force
             for i in range(3):
-                new = handle[i] - tool_local[i] + force[i] / k
+                new = handle[i] - tool_local[i] + force[i] / k[i]
                 self.slipped += abs(new - self.anchor[i])
                 self.anchor[i] = new
         return force

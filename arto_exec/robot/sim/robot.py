@@ -325,7 +325,6 @@ class SimRobot:
         if fault_name is None:
             mech.set_fault(None, self._fault_rng, context)
             self.fm.force_cap = None
-            self.fm.late_stop = {}
             self.robot_fault = None
             return
         if fault_name in ROBOT_FAULTS:
@@ -334,7 +333,6 @@ class SimRobot:
         mech.set_fault(fault_name, self._fault_rng, context)
         cond = mech.conditions
         self.fm.force_cap = cond.get("force_cap_n")
-        self.fm.late_stop = dict(cond.get("late_stop", {}))
 
     def recover(self) -> None:
         """Clear a fired robot-level fault (what unlocking a protective stop / reconnecting does on the real one)."""

@@ -47,8 +47,11 @@ REPEAT_PROB = 0.003
 BIAS_STD = (2.0, 2.0, 2.0, 0.15, 0.15, 0.15)
 DRIFT_STD_PER_SQRT_S = (0.02, 0.02, 0.02, 0.0008, 0.0008, 0.0008)
 QUANT_STEP = (0.02, 0.02, 0.02, 0.0005, 0.0005, 0.0005)
+# The rated range (50 N, 10 N m) is what the supervisor checks against; readings go on past it (56 N in
+# LDG/LDG_DOWN__LDG_DownNEW_2500_n144.csv) up to a hard clip, assumed at twice the rating.
 FORCE_RANGE_N = 50.0
 TORQUE_RANGE_NM = 10.0
+CLIP_FACTOR = 2.0
 # Torque read at the TCP from a sensor 0.2 m away at the flange: a few per cent of cross-coupling become a torque of
 # F * (5-20 mm). Fitted ratio |T|/|F| during the real presses: ATC_5 2N 0.017 m (Tx 0.05 N m at Fz 3 N),
 # AUTOBRAKE 10N 0.010-0.014 m (0.1-0.15 N m at 11 N).
@@ -152,7 +155,7 @@ class FTSensor:
             out = [off[i] + row[i] + m[i][0] * w[0] + m[i][1] * w[1] + m[i][2] * w[2] + m[i][3] * w[3]
                    + m[i][4] * w[4] + m[i][5] * w[5] for i in range(6)]
             for i in range(6):
-                lim = FORCE_RANGE_N if i < 3 else TORQUE_RANGE_NM
+                lim = (FORCE_RANGE_N if i < 3 else TORQUE_RANGE_NM) * CLIP_FACTOR
                 if out[i] > lim:
                     out[i] = lim
                 elif out[i] < -lim:

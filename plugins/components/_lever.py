@@ -1,0 +1,325 @@
+"""Gated levers (FLAP, landing gear, speed brake): the shared mechanism and actuation program.
+
+Mechanism, in the component frame: the handle sits at lateral travel ``s`` (along x, metres from the component's
+position; the positions are at ``offsets_m``) and lift ``h`` (along +z, out of the panel). At every position there
+is a gate slot: seated in it (h = 0) the lever cannot move sideways; it must first be lifted (pulled out) against a
+preloaded spring past the gate plate, ``h_plate`` = 85 % of the lift, before it travels. Between slots it rides on
+the plate; released over a slot it drops in and locks. Lateral travel meets Coulomb friction, detent bumps centred
+on the positions and, for the landing gear, a spring back towards the lock it left. Hard stops a little beyond the
+end positions. The gripper's rubber pads hold the handle compliantly (``PadGrip``).
+
+Program: close the gripper, pull (force mode along +z) until the lever is clear of its gate, push sideways (force
+along x at a speed limit, still pulling) to the target offset, lower it gently into the gate by ramping the pull
+down while holding x, open the gripper.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from arto_exec.robot.sim.mechanism import Mechanism, PadGrip, Tool, implicit_step
+
+from ._program import Program, limits
+
+PLATE = 0.85  # gate plate height, fraction of the lift
+GATE_HALF_M = 0.0015  # half width of a gate slot
+STOP_MARGIN_M = 0.003  # end stops beyond the first and last positions
+SEATED = 0.3  # lift fraction below which the lever counts as seated
+ABRUPT_SPEED = 0.05  # m/s: seating faster than this is an abrupt release (class 2 of the landing gear)
+K_STOP = 2e5  # N/m, seat, plate, walls, end stops
+K_WALL = 5e4
+
+# ---- program ------------------------------------------------------------------------------------------------------
+GRIP_FORCE = 0.5
+PULL_SPEED = 0.02  # m/s
+PULL_TIMEOUT_S = 2.0
+UNLOCKED = 0.95  # of the lift: the pull has cleared the gate
+STALL_S = 0.5
+SEAT_S = 0.5  # pull ramped down over this: the lever goes into its gate at a few mm/s
+HOLD_S = 0.2
+SEAT_TIMEOUT_S = 2.0
+SEATED_M = 0.001  # within this of its starting depth the lever is back in a gate
+
+
+class LeverMechanism(Mechanism):
+    reach_m = 0.20
+
+    def __init__(self, ct: Any, component: Any, rng: Any, fault: str | None, *, unlock_force: float, lift: float,
+                 friction: float, detent: float, spring: float = 0.0) -> None:
+        super().__init__(component, rng)
+        self.ct = ct
+        self.declared = [float(v) for v in component.params["offsets_m"]]
+        self.names = [str(p) for p in component.params["positions"]]
+        self.nominal = {"unlock_force": unlock_force, "lift": lift, "friction": friction, "detent": detent,
+                        "spring": spring}
+        self.drawn = {
+            "handle_width_m": float(rng.uniform(0.010, 0.020)),
+            "lift_damping_per_n": float(rng.uniform(1.5, 3.0)),  # N s/m per N of unlock force: snaps in at ~0.3 m/s
+            "lateral_damping_n_s_m": float(rng.uniform(20.0, 60.0)),
+        }
+        self.grip = PadGrip()
+        self.target: int | None = None
+        self.gates = list(self.declared)
+        k0 = self.names.index(str(component.state))
+        self.s = self.gates[k0]
+        self.h = 0.0
+        self.obstacle: float | None = None
+        self._reset()
+        self.begin_action()
+        if fault is not None:
+            self.set_fault(fault, rng)
+
+    def _reset(self) -> None:
+        n = self.nominal
+        self.unlock, self.lift = n["unlock_force"], n["lift"]
+        self.friction, self.detent, self.spring = n["friction"], n["detent"], n["spring"]
+        self.obstacle = None
+        if self.gates != self.declared:  # back to the declared gates, in the slot the lever is nearest to
+            k = self.nearest(self.s)
+            self.gates = list(self.declared)
+            self.s = self.gates[k]
+
+    # ---- geometry ----
+    def nearest(self, s: float) -> int:
+        return min(range(len(self.gates)), key=lambda k: abs(s - self.gates[k]))
+
+    def slot(self, s: float) -> int | None:
+        k = self.nearest(s)
+        return k if abs(s - self.gates[k]) <= GATE_HALF_M else None
+
+    def grip_width(self, tool: Tool):
+        u, v, w = self.local(tool.p)
+        if abs(u - self.s) < 0.01 and abs(v) < 0.5 * self.drawn["handle_width_m"] + 0.002 and abs(w - self.h) < 0.01:
+            return self.drawn["handle_width_m"]
+        return None
+
+    # ---- forces the lever resists with (positive pushes towards -s / -h) and their slopes ----
+    def resist_h(self, s: float, h: float) -> tuple[float, float]:
+        k_spring = 0.4 * self.unlock / self.lift
+        f, k = self.unlock * 0.6 + k_spring * h, k_spring
+        floor = 0.0 if self.slot(s) is not None else PLATE * self.lift
+        if h < floor:
+            f += K_STOP * (h - floor)
+            k += K_STOP
+        top = self.lift + 0.004
+        if h > top:
+            f += K_STOP * (h - top)
+            k += K_STOP
+        return f, k
+
+    def resist_s(self, s: float, h: float, moving_sign: float) -> tuple[float, float, float]:
+        """(force, slope, Coulomb friction) along s."""
+        f, k = 0.0, 0.0
+        g = self.gates
+        if h < PLATE * self.lift:
+            kslot = self.nearest(s)
+            d = s - g[kslot]
+            if abs(d) > GATE_HALF_M:
+                f += K_WALL * (d - math.copysign(GATE_HALF_M, d))
+                k += K_WALL
+        elif self.detent > 0.0:
+            for i in range(len(g) - 1):
+                lo, hi = (g[i], g[i + 1]) if g[i] < g[i + 1] else (g[i + 1], g[i])
+                if lo <= s <= hi:
+                    span = hi - lo
+                    u = (s - lo) / span
+                    f += self.detent * math.sin(2.0 * math.pi * u)
+                    k += self.detent * 2.0 * math.pi / span * math.cos(2.0 * math.pi * u)
+                    break
+        if self.spring > 0.0 and self.slot(s) is None:
+            d = s - self.s_start
+            travel = max(abs(g[-1] - g[0]), 1e-3)
+            f += math.copysign(self.spring * (0.5 + 0.5 * min(abs(d) / travel, 1.0)), d)
+        lo, hi = min(g) - STOP_MARGIN_M, max(g) + STOP_MARGIN_M
+        if s < lo:
+            f += K_STOP * (s - lo)
+            k += K_STOP
+        elif s > hi:
+            f += K_STOP * (s - hi)
+            k += K_STOP
+        if self.obstacle is not None:
+            side = math.copysign(1.0, self.obstacle - self.s_start)
+            past = (s - self.obstacle) * side
+            if past > 0.0:
+                f += K_STOP * past * side
+                k += K_STOP
+        fric = self.friction if h >= PLATE * self.lift or self.slot(s) is None else 0.0
+        return f, k, fric
+
+    # ---- the step ----
+    def step(self, tool: Tool):
+        loc = self.local(tool.p)
+        held = self.grip.update(tool, loc, (self.s, 0.0, self.h))
+        dt = tool.dt
+        b_h = self.drawn["lift_damping_per_n"] * self.unlock
+        b_s = self.drawn["lateral_damping_n_s_m"]
+        h_before = self.h
+        if held:
+            kx, ky, kz = self.grip.stiffness(tool)
+            tx, ty, tz = self.grip.target(loc)
+            f_h, k_h = self.resist_h(self.s, self.h)
+            self.h = implicit_step(self.h, kz * (tz - self.h), kz, f_h, k_h, b_h, dt)
+            f_s, k_s, fric = self.resist_s(self.s, self.h, tx - self.s)
+            self.s = implicit_step(self.s, kx * (tx - self.s), kx, f_s, k_s, b_s, dt, fric)
+            force = [kx * (tx - self.s), ky * (ty - 0.0), kz * (tz - self.h)]
+            force = self.grip.limit(tool, force, loc, (self.s, 0.0, self.h))
+            self.awake = False
+            wrench = self.wrench(-force[0], -force[1], -force[2])
+        else:
+            f_h, k_h = self.resist_h(self.s, self.h)
+            self.h = implicit_step(self.h, 0.0, 0.0, f_h, k_h, b_h, dt)
+            f_s, k_s, fric = self.resist_s(self.s, self.h, 0.0)
+            s_before = self.s
+            self.s = implicit_step(self.s, 0.0, 0.0, f_s, k_s, b_s, dt, fric)
+            self.awake = abs(self.h - h_before) > 1e-9 or abs(self.s - s_before) > 1e-9
+            wrench = None
+        self._track(h_before, dt)
+        self.in_contact = held
+        return wrench
+
+    def _track(self, h_before: float, dt: float) -> None:
+        if self.h > self.max_h:
+            self.max_h = self.h
+        seat = SEATED * self.lift
+        if h_before >= seat > self.h:
+            speed = (h_before - self.h) / dt
+            if speed > self.seat_speed:
+                self.seat_speed = speed
+        if self.fault == "abrupt_release" and not self._released and self.target is not None:
+            if abs(self.s - self.gates[self.target]) < GATE_HALF_M and self.h > 0.5 * PLATE * self.lift:
+                self._released = True
+                self.conditions["gripper_opens"] = True
+
+    # ---- bookkeeping ----
+    def index_now(self) -> int | None:
+        k = self.slot(self.s)
+        return k if (k is not None and self.h < SEATED * self.lift) else None
+
+    def state(self):
+        k = self.index_now()
+        return None if k is None else self.component.params["positions"][k]
+
+    def begin_action(self) -> None:
+        self.s_start = self.s
+        self.max_h = self.h
+        self.seat_speed = 0.0
+        self._released = False
+
+    def unlocked(self) -> bool:
+        return self.max_h >= PLATE * self.lift
+
+    def label(self, action, args, state_before) -> int:
+        start = self.names.index(str(state_before))
+        target = self.ct.target_index(self.component, args or {}, start)
+        return self.ct.lever_label(self, start, target)
+
+    def set_fault(self, name, rng, context=None) -> None:
+        context = context or {}
+        self._reset()
+        self.conditions = {}
+        self.target = None
+        if name is None:
+            self.fault = None
+            return
+        args = context.get("args") or {}
+        start = self.nearest(self.s)
+        target = self.ct.target_index(self.component, args, start)
+        self.target = target
+        command = self.ct.command_force(self.component, args)
+        if name in ("gate_stuck", "lock_stuck"):
+            self.unlock = float(rng.uniform(2.0, 4.0)) * command
+        elif name in ("weak_pull", "not_unlocked"):
+            self.conditions = {"force_cap_n": float(rng.uniform(0.3, 0.7)) * self.unlock}
+        elif name == "short_travel":
+            a, b = self.gates[start], self.gates[target]
+            self.obstacle = a + float(rng.uniform(0.3, 0.7)) * (b - a)
+        elif name == "abrupt_release":
+            pass  # the pads let go once the lever is over its target lock, still pulled out (see _track)
+        elif name == "overshoot":
+            # the detents are closer together than the cockpit model has them: the travel to the declared target
+            # carries the lever over it, into the next position
+            f = float(rng.uniform(0.45, 0.55))
+            s0 = self.gates[start]
+            self.gates = [s0 + (g - s0) * f for g in self.declared]
+            self.s = self.gates[start]
+        else:
+            raise ValueError(f"{self.ct.name} has no fault {name!r}; known: {sorted(self.ct.faults)}")
+        self.fault = name
+
+    def describe(self) -> dict:
+        return {"fault": self.fault, **self.drawn, "unlock_force_true_n": self.unlock, "lift_m": self.lift,
+                "friction_n": self.friction, "detent_force_n": self.detent, "spring_force_n": self.spring,
+                "gates_true_m": list(self.gates), "obstacle_m": self.obstacle,
+                "max_lift_m": self.max_h, "seat_speed_m_s": self.seat_speed,
+                **({"force_cap_n": self.conditions["force_cap_n"]} if "force_cap_n" in self.conditions else {})}
+
+
+def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, lateral_speed: float) -> None:
+    """Pull out/up until clear of the gate, move to the target offset, lower gently into the gate, release."""
+    comp = ctx.component
+    ct = ctx.ctype
+    offsets = [float(v) for v in comp.params["offsets_m"]]
+    k0 = ct.index_of(comp, ctx.state)
+    k1 = ct.index_of(comp, ctx.args[ct.target_key])
+    dx = offsets[k1] - offsets[k0]
+    d = 1.0 if dx > 0 else -1.0
+    robot = ctx.robot
+    robot.gripper.move(1.0, 0.6, GRIP_FORCE)
+    grasped = bool(robot.gripper.object_detected())
+    prog = Program(ctx)
+    # 1. pull until clear of the gate
+    sel = (0, 0, 1, 0, 0, 0)
+    pull = [0.0, 0.0, force, 0.0, 0.0, 0.0]
+    lim = limits((0.0, 0.0, PULL_SPEED), selection=sel)
+    unlocked_for = 0
+    while prog.k * 0.002 < PULL_TIMEOUT_S and unlocked_for < 10:
+        s = prog.cycle(sel, pull, lim)
+        unlocked_for = unlocked_for + 1 if prog.pos(s)[2] >= UNLOCKED * lift else 0
+    unlocked = unlocked_for >= 10
+    moved = 0.0
+    if unlocked:
+        # 2. travel with the lift held where it is (pulling on would ring against the lever's top stop)
+        sel = (1, 0, 0, 0, 0, 0)
+        push = [d * lateral_force, 0.0, 0.0, 0.0, 0.0, 0.0]
+        lim = limits((lateral_speed, 0.0, 0.0), selection=sel)
+        x0 = prog.pos()[0]
+        k_start = k_best = prog.k
+        best = 0.0
+        timeout = abs(dx) / lateral_speed * 2.0 + 1.0
+        while (prog.k - k_start) * 0.002 < timeout:
+            s = prog.cycle(sel, push, lim)
+            moved = d * (prog.pos(s)[0] - x0)
+            if moved >= abs(dx) - 0.0005:
+                break
+            if moved > best + 2e-4:
+                best, k_best = moved, prog.k
+            elif (prog.k - k_best) * 0.002 > STALL_S:
+                break
+    # 3. lower it into the gate: hold x, ramp the pull down from what holds the lever now
+    sel = (0, 0, 1, 0, 0, 0)
+    lim = limits((0.0, 0.0, PULL_SPEED), selection=sel)
+    start = max(-prog.reaction()[2], 0.0)
+    n = int(SEAT_S / 0.002)
+    wrench = [0.0] * 6
+    for i in range(n):
+        wrench[2] = start + (-2.0 - start) * (i + 1) / n
+        prog.cycle(sel, wrench, lim)
+    # ... and follow it in until it sits at its original depth (seated) or stops moving, then a short hold
+    wrench[2] = -2.0
+    k_start = k_best = prog.k
+    best = prog.pos()[2]
+    while (prog.k - k_start) * 0.002 < SEAT_TIMEOUT_S:
+        z = prog.pos(prog.cycle(sel, wrench, lim))[2]
+        if z < SEATED_M:
+            break
+        if z < best - 2e-4:
+            best, k_best = z, prog.k
+        elif (prog.k - k_best) * 0.002 > 0.2:
+            break
+    for _ in range(int(HOLD_S / 0.002)):
+        prog.cycle(sel, wrench, lim)
+    robot.force_mode_stop()
+    robot.gripper.move(0.0, 1.0, GRIP_FORCE)
+    prog.finish()
+    prog.note(grasped=grasped, unlocked=unlocked, moved_m=round(moved, 5))
