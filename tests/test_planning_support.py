@@ -46,7 +46,7 @@ class DenseChecker:
         self.ur = UR5e(cockpit.tcp_offset_m)
         self.parts = robot_parts(self.ur)
         self.geom = pin.GeometryModel()
-        add_parts(self.geom, self.ur, self.parts)
+        add_parts(self.geom, self.parts)
         bodies = []  # (name, panel of the component or None, centre, rotation, size)
         for p in cockpit.panels:
             bodies.append((p.id, None, p.center, p.rotation, p.size))

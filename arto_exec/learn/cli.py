@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +73,7 @@ def _validator(ct: Any, model: str | None) -> Any:
 def cmd_train(args: argparse.Namespace) -> int:
     from .config import preprocess_config, resolve
     from .dataset import load_folder, prepare
+    from .provenance import read_provenance
     from .train import train
 
     ct = _component_type(args.component)
@@ -95,10 +97,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     seeds = sorted({r.meta.get("seed") for r in recs if r.meta.get("seed") is not None})
     desc = {"folder": str(Path(args.data)), "recordings": len(recs), "source": sorted(
         {str(r.meta.get("backend", r.meta.get("source", "unknown"))) for r in recs}),
-        "simulation_seeds": seeds[:3] + (["..."] if len(seeds) > 3 else [])}
+        "simulation_seeds": seeds[:3] + (["..."] if len(seeds) > 3 else []),
+        "label_counts": {str(k): int(n) for k, n in sorted(Counter(r.label for r in recs).items())}}
+    prov = read_provenance(Path(args.data))
+    if prov is not None:  # written by arto_exec.learn.reproduce: the simulate command and the simulator's sha256
+        desc["provenance"] = prov
     log = (lambda s: print(s, file=sys.stderr)) if args.verbose else (lambda s: None)
     model, summary = train(ct.name, recs, plugin_cfg=ct.validator, classes=ct.classes, arch=args.arch,
-                           seed=args.seed, data_description=desc, threads=args.threads, log=log)
+                           seed=args.seed, data_description=desc, threads=args.threads, log=log, ctype=ct)
     model.save(Path(args.out))
     out.update({"model": str(args.out), "sha256": model.sha256, "parameters": summary["parameters"],
                 "timings": summary["timings"], "epochs": summary["fit"], "thresholds": model.thresholds,
@@ -107,14 +113,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def evaluate_folder(validator: Any, items: list[tuple[Path, Recording]]) -> dict[str, Any]:
+def evaluate_folder(validator: Any, items: list[tuple[Path, Recording]], ctype: Any = None) -> dict[str, Any]:
     from .dataset import commanded_class
     from .metrics import evaluation
     from .policy import resolve_commanded
 
     recs = [r for _, r in items]
     success = validator.success
-    cmd = np.array([commanded_class(r, success) for r in recs])
+    cmd = np.array([commanded_class(r, success, ctype) for r in recs])
     res = validator.analyse(recs, cmd.tolist())
     y = np.array([r.label for r in recs])
     pred = np.array([a.predicted for a in res])
@@ -138,7 +144,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     v = _validator(ct, args.model)
     if not hasattr(v, "analyse"):
         raise InputError(InputProblem("(command line)", 0, 0, "--model", v.reason))
-    out = evaluate_folder(v, load_folder(Path(args.data), ct.name))
+    out = evaluate_folder(v, load_folder(Path(args.data), ct.name), ct)
     _print(out, args.json, _eval_text)
     return EXIT_OK
 
@@ -171,7 +177,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     for p in paths:
         rec = read_recording(p)
         expected = args.expected if args.expected is not None else (
-            commanded_class(rec, success) if success else UNKNOWN_COMMAND)
+            commanded_class(rec, success, ct) if success else UNKNOWN_COMMAND)
         verdict = v.validate(rec, expected_class=None if expected == UNKNOWN_COMMAND else expected,
                              evidence_dir=Path(args.evidence) if args.evidence else None)
         if verdict.abstain_reason is not None or verdict.class_index is None:

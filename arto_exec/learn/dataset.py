@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from ..errors import InputError, InputProblem
+from ..procedure.model import Component
 from ..recording import Recording
 from ..signals.cwt import scaleogram
 from ..signals.pipeline import PreprocessConfig, Preprocessed, preprocess
@@ -45,13 +46,32 @@ def load_folder(data_dir: Path, type_name: str, *, labelled: bool = True) -> lis
     return out
 
 
-def commanded_class(rec: Recording, success_classes: list[int]) -> int:
-    """The success class the action was commanded to reach, from the metadata; the only success class of the
-    type when it has one; else UNKNOWN_COMMAND."""
+def commanded_class(rec: Recording, success_classes: list[int], ctype: Any = None) -> int:
+    """The success class the action was commanded to reach: an explicit key of the metadata; the only success
+    class of the type when it has one; else what ``ctype.success_class`` says for the recorded action, args,
+    state before and component params (simulated recordings carry them: a knob turned by -2 was commanded to
+    reach class 2); else UNKNOWN_COMMAND."""
     for k in COMMAND_KEYS:
         if rec.meta.get(k) is not None:
             return int(rec.meta[k])
-    return int(success_classes[0]) if len(success_classes) == 1 else UNKNOWN_COMMAND
+    if len(success_classes) == 1:
+        return int(success_classes[0])
+    c = _success_of_action(rec, ctype) if ctype is not None else None
+    return c if c is not None and c in success_classes else UNKNOWN_COMMAND
+
+
+def _success_of_action(rec: Recording, ctype: Any) -> int | None:
+    m = rec.meta
+    if m.get("action") is None or "state_before" not in m:
+        return None
+    params = (m.get("params") or {}).get("component") or {}
+    comp = Component(id=str(m.get("component", "recorded")), type=ctype.name, position=np.zeros(3),
+                     rotation=np.eye(3), max_force_n=0.0, max_torque_nm=0.0, params=dict(params),
+                     state=m["state_before"])
+    try:
+        return int(ctype.success_class(comp, m["action"], dict(m.get("args") or {}), m["state_before"]))
+    except (KeyError, ValueError, TypeError, IndexError):  # the metadata lacks what this type needs to say
+        return None
 
 
 def prepare(recs: list[Recording], pcfg: PreprocessConfig, seed: int | None = None

@@ -1,9 +1,13 @@
 """Rebuild the shipped models from simulator data: simulate -> train -> evaluate on a fresh seed -> models/<type>.
 
     .venv/bin/python -m arto_exec.learn.reproduce --work /tmp/arto_data [--types button,knob] [--count 1500]
+    .venv/bin/python -m arto_exec.learn.reproduce --check        # are the shipped models from today's simulator?
 
-Training data uses seed ``--seed`` (default 1000 + type index), the test set ``--test-seed`` (2000 + index), never
-used in training. Writes ``models/<type>/`` (or ``--models``) and ``<work>/summary.json`` with every evaluation.
+Training data uses seed 1000 + type index, the test set 2000 + index (never used in training), both
+``--balanced``. Each data folder gets a ``provenance.json`` (the simulate command, the label counts and the sha256
+of the simulator sources, taken before and after simulating: a simulator edited meanwhile makes the run simulate
+again). ``arto-exec train`` copies it into the model's ``training_data``. Writes ``models/<type>/`` (or
+``--models``) and ``<work>/summary.json`` with every evaluation.
 """
 
 from __future__ import annotations
@@ -12,10 +16,16 @@ import argparse
 import json
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
+from typing import Any
+
+from .provenance import changed_files, read_provenance, simulator_sources, write_provenance
 
 TYPES = ("button", "switch", "knob", "flap", "ldg", "speedbrake")
 REPO = Path(__file__).resolve().parents[2]
+TRAIN_SEED_BASE, TEST_SEED_BASE = 1000, 2000
+SIMULATE_TRIES = 3
 
 
 def _cli(*args: str) -> str:
@@ -26,37 +36,106 @@ def _cli(*args: str) -> str:
     return p.stdout
 
 
+def seeds(name: str) -> tuple[int, int]:
+    i = TYPES.index(name) if name in TYPES else len(TYPES)
+    return TRAIN_SEED_BASE + i, TEST_SEED_BASE + i
+
+
+def label_counts(folder: Path) -> dict[str, int]:
+    from ..recording import Recording
+
+    labels = Counter(Recording.load(f).label for f in sorted(Path(folder).glob("*.npz")))
+    return {str(k): n for k, n in sorted(labels.items())}
+
+
+def simulate(name: str, count: int, seed: int, out: Path, workers: int) -> dict[str, Any]:
+    """Simulate into ``out`` (emptied first) and write its provenance; again if the simulator changed meanwhile."""
+    argv = ["simulate", "--component", name, "--count", str(count), "--seed", str(seed), "--out", str(out),
+            "--balanced", "--workers", str(workers)]
+    for _ in range(SIMULATE_TRIES):
+        before = simulator_sources()
+        for f in out.glob("*.npz") if out.is_dir() else ():
+            f.unlink()
+        _cli(*argv)
+        after = simulator_sources()
+        if before["sha256"] == after["sha256"]:
+            info = {"command": "arto-exec " + " ".join(argv[:-2]), "component_type": name, "count": count,
+                    "seed": seed, "balanced": True, "label_counts": label_counts(out),
+                    "simulator_sources": after}
+            write_provenance(out, info)
+            return info
+        print(f"{name}: the simulator changed while simulating ({changed_files(before, after)}); again",
+              file=sys.stderr, flush=True)
+    raise SystemExit(f"{name}: the simulator sources kept changing during {SIMULATE_TRIES} simulations")
+
+
+def check(models: Path, types: list[str]) -> dict[str, Any]:
+    """Per type: whether the model's training data came from the current simulator sources."""
+    now = simulator_sources()
+    out: dict[str, Any] = {"simulator_sha256": now["sha256"], "types": {}}
+    for name in types:
+        meta_path = models / name / "metadata.json"
+        if not meta_path.is_file():
+            out["types"][name] = {"current": False, "reason": "no model"}
+            continue
+        prov = json.loads(meta_path.read_text()).get("training_data", {}).get("provenance")
+        if not prov:
+            out["types"][name] = {"current": False, "reason": "no provenance recorded"}
+            continue
+        rec = prov["simulator_sources"]
+        out["types"][name] = {"current": rec["sha256"] == now["sha256"], "recorded": rec["sha256"],
+                              "changed_files": changed_files(rec, now)}
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arto_exec.learn.reproduce")
-    ap.add_argument("--work", type=Path, required=True, help="folder for the simulated data (outside the repo)")
+    ap.add_argument("--work", type=Path, help="folder for the simulated data (outside the repo)")
     ap.add_argument("--types", default=",".join(TYPES))
     ap.add_argument("--count", type=int, default=1500, help="training recordings per type (60/20/20 inside)")
     ap.add_argument("--test-count", type=int, default=600)
+    ap.add_argument("--workers", type=int, default=2, help="simulation worker processes")
     ap.add_argument("--models", type=Path, default=REPO / "models")
-    ap.add_argument("--skip-simulate", action="store_true", help="reuse data already in --work")
+    ap.add_argument("--skip-simulate", action="store_true",
+                    help="reuse the data in --work (refused when it is not from the current simulator sources)")
+    ap.add_argument("--check", action="store_true", help="only report whether the models match the simulator")
     args = ap.parse_args(argv)
-    summary = {}
-    for name in args.types.split(","):
-        i = TYPES.index(name) if name in TYPES else len(TYPES)
+    types = args.types.split(",")
+    if args.check:
+        res = check(args.models, types)
+        print(json.dumps(res, indent=2))
+        return 0 if all(t["current"] for t in res["types"].values()) else 1
+    if args.work is None:
+        ap.error("--work is needed to simulate and train")
+    summary_path = args.work / "summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    for name in types:
+        train_seed, test_seed = seeds(name)
         train_dir, test_dir = args.work / name / "train", args.work / name / "test"
-        if not args.skip_simulate:
-            _cli("simulate", "--component", name, "--count", str(args.count), "--seed", str(1000 + i),
-                 "--out", str(train_dir), "--balanced")
-            _cli("simulate", "--component", name, "--count", str(args.test_count), "--seed", str(2000 + i),
-                 "--out", str(test_dir), "--balanced")
+        if args.skip_simulate:
+            now = simulator_sources()["sha256"]
+            for d in (train_dir, test_dir):
+                prov = read_provenance(d)
+                if prov is None or prov["simulator_sources"]["sha256"] != now:
+                    raise SystemExit(f"{d}: not simulated from the current simulator sources; simulate again")
+        else:
+            simulate(name, args.count, train_seed, train_dir, args.workers)
+            simulate(name, args.test_count, test_seed, test_dir, args.workers)
         train = json.loads(_cli("train", "--component", name, "--data", str(train_dir), "--out",
-                                str(args.models / name), "--json"))
+                                str(args.models / name), "--seed", "0", "--threads", "2", "--json"))
         ev = json.loads(_cli("evaluate", "--component", name, "--data", str(test_dir), "--model",
                              str(args.models / name), "--json"))
         meta_path = args.models / name / "metadata.json"
         meta = json.loads(meta_path.read_text())
-        meta["evaluation"] = {"data": f"arto-exec simulate --component {name} --count {args.test_count} "
-                                      f"--seed {2000 + i} --balanced", **ev}
+        test_prov = read_provenance(test_dir)
+        meta["evaluation"] = {"data": test_prov["command"], "data_provenance": test_prov,
+                              **{k: v for k, v in ev.items() if k != "model"}}
         meta_path.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
-        summary[name] = {"training_seed": 1000 + i, "test_seed": 2000 + i, "train": train, "evaluation": ev}
-        print(json.dumps({name: {k: ev[k] for k in ("macro_f1", "false_pass_rate", "inconclusive_rate")}}),
-              flush=True)
-    (args.work / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        summary[name] = {"training_seed": train_seed, "test_seed": test_seed, "train": train, "evaluation": ev}
+        print(json.dumps({name: {k: ev[k] for k in ("macro_f1", "false_pass_rate", "inconclusive_rate")},
+                          "train_s": round(train["timings"]["total_s"], 1)}), flush=True)
+        summary_path.parent.mkdir(parents=True, exist_ok=True)
+        summary_path.write_text(json.dumps(summary, indent=2) + "\n")
     return 0
 
 

@@ -84,8 +84,9 @@ def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarr
 def train(type_name: str, recs: list[Recording], *, plugin_cfg: dict[str, Any] | None, classes: dict[int, str],
           arch: str | None = None, seed: int = 0, data_description: dict[str, Any] | None = None,
           threads: int = 2, log: Callable[[str], None] = lambda s: None,
-          overrides: dict[str, Any] | None = None) -> tuple[TrainedModel, dict[str, Any]]:
-    """Train a validator for ``type_name`` on labelled recordings; returns the model and a training summary."""
+          overrides: dict[str, Any] | None = None, ctype: Any = None) -> tuple[TrainedModel, dict[str, Any]]:
+    """Train a validator for ``type_name`` on labelled recordings; returns the model and a training summary.
+    ``ctype`` (the component-type plugin) tells the commanded success of recordings whose type has several."""
     t_start = time.perf_counter()
     cfg = resolve(type_name, {**(plugin_cfg or {}), **(overrides or {})}, classes, arch)
     pcfg = preprocess_config(cfg)
@@ -94,7 +95,7 @@ def train(type_name: str, recs: list[Recording], *, plugin_cfg: dict[str, Any] |
     bad = sorted(set(labels.tolist()) - set(cfg["classes"]))
     if bad:
         raise ValueError(f"labels {bad} are not classes of {type_name}: {cfg['classes']}")
-    commanded = np.array([commanded_class(r, cfg["success_classes"]) for r in recs])
+    commanded = np.array([commanded_class(r, cfg["success_classes"], ctype) for r in recs])
     X, preps = prepare(recs, pcfg, seed)
     tr, va, te = stratified_split(labels, seed)
     scaler = StandardScaler.fit(X[tr]) if cfg.get("scaling") == "standard" else StandardScaler.identity(X.shape[1])

@@ -72,7 +72,7 @@ class CollisionWorld:
         self.parts = robot_parts(model)
         self.obstacles = list(obstacles)
         self.geom = pin.GeometryModel()
-        add_parts(self.geom, model, self.parts)
+        add_parts(self.geom, self.parts)
         self.n_parts = len(self.parts)
         for ob in self.obstacles:
             obj = pin.GeometryObject(f"cockpit/{ob.name}", 0, pin.SE3(ob.rotation, ob.center), coal.Box(*ob.size))

@@ -2,16 +2,17 @@
 
 Resolution: consecutive checked configurations differ by at most 1 deg on every joint and no point of the robot
 (the TCP included) moves more than the checker's resolution between them (5 mm in free motion, 1 mm on the lines at
-the panel). The displacement bound (cover-sphere centre travel plus sphere radius times link rotation) is measured
-on a pre-sampling at 1 deg and each interval is subdivided in proportion to joint travel; over 1 deg a point's path
-is a circular arc to within 1e-4 of its chord, so the 5 % slack below covers it. No point is then farther than half
+the panel). The displacement bound (travel of each part's box corners or capsule ends, plus capsule radius times
+link rotation: ``CollisionWorld.displacement_bound``) is measured on a pre-sampling at 1 deg and each interval is
+subdivided in proportion to joint travel; over 1 deg a point's path is a circular arc to within 1e-4 of its chord
+and its speed changes by a few per cent, which the 5 % slack below covers. No point is then farther than half
 the resolution from a checked position, and the checker adds that half to the margin (``collision.Checker``), so the
 margin holds everywhere in between.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np

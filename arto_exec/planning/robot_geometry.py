@@ -123,7 +123,7 @@ def self_collision_pairs(parts: list[Part]) -> list[tuple[int, int]]:
     return pairs
 
 
-def add_parts(geom: pin.GeometryModel, model: UR5e, parts: list[Part]) -> list[int]:
+def add_parts(geom: pin.GeometryModel, parts: list[Part]) -> list[int]:
     ids = []
     for part in parts:
         placement = pin.SE3(part.rotation(), np.asarray(part.center, float))

@@ -33,9 +33,12 @@ K_WALL = 5e4
 # ---- program ------------------------------------------------------------------------------------------------------
 GRIP_FORCE = 0.5
 PULL_SPEED = 0.02  # m/s
-PULL_TIMEOUT_S = 2.0
-UNLOCKED = 0.95  # of the lift: the pull has cleared the gate
+PULL_TIMEOUT_S = 3.0
+PULL_STALL_S = 0.15
+PULL_CREEP_M = 3e-4  # less than this in PULL_STALL_S counts as no longer rising
+OVERPULL_M = 0.0015  # the TCP goes this far past the lift: the handle lags it by the pads' give
 STALL_S = 0.5
+BLOCKED = 0.8  # of the lateral force: the lever is against something, stop pushing
 SEAT_S = 0.5  # pull ramped down over this: the lever goes into its gate at a few mm/s
 HOLD_S = 0.2
 SEAT_TIMEOUT_S = 2.0
@@ -65,16 +68,18 @@ class LeverMechanism(Mechanism):
         self.s = self.gates[k0]
         self.h = 0.0
         self.obstacle: float | None = None
-        self._reset()
-        self.begin_action()
+        self.restore()
+        self.reset_trackers()
         if fault is not None:
             self.set_fault(fault, rng)
 
-    def _reset(self) -> None:
+    def restore(self) -> None:
         n = self.nominal
         self.unlock, self.lift = n["unlock_force"], n["lift"]
         self.friction, self.detent, self.spring = n["friction"], n["detent"], n["spring"]
         self.obstacle = None
+        self.conditions = {}
+        self.target = None
         if self.gates != self.declared:  # back to the declared gates, in the slot the lever is nearest to
             k = self.nearest(self.s)
             self.gates = list(self.declared)
@@ -200,7 +205,7 @@ class LeverMechanism(Mechanism):
         k = self.index_now()
         return None if k is None else self.component.params["positions"][k]
 
-    def begin_action(self) -> None:
+    def reset_trackers(self) -> None:
         self.s_start = self.s
         self.max_h = self.h
         self.seat_speed = 0.0
@@ -216,12 +221,6 @@ class LeverMechanism(Mechanism):
 
     def set_fault(self, name, rng, context=None) -> None:
         context = context or {}
-        self._reset()
-        self.conditions = {}
-        self.target = None
-        if name is None:
-            self.fault = None
-            return
         args = context.get("args") or {}
         start = self.nearest(self.s)
         target = self.ct.target_index(self.component, args, start)
@@ -272,11 +271,18 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
     sel = (0, 0, 1, 0, 0, 0)
     pull = [0.0, 0.0, force, 0.0, 0.0, 0.0]
     lim = limits((0.0, 0.0, PULL_SPEED), selection=sel)
-    unlocked_for = 0
-    while prog.k * 0.002 < PULL_TIMEOUT_S and unlocked_for < 10:
-        s = prog.cycle(sel, pull, lim)
-        unlocked_for = unlocked_for + 1 if prog.pos(s)[2] >= UNLOCKED * lift else 0
-    unlocked = unlocked_for >= 10
+    # pull as far as the lever goes: to the lift plus the pads' give, or until it stops rising past 90 % of it
+    z_best, k_best, unlocked = 0.0, 0, False
+    while prog.k * 0.002 < PULL_TIMEOUT_S:
+        z = prog.pos(prog.cycle(sel, pull, lim))[2]
+        if z >= lift + OVERPULL_M:
+            unlocked = True
+            break
+        if z > z_best + PULL_CREEP_M:
+            z_best, k_best = z, prog.k
+        elif (prog.k - k_best) * 0.002 > PULL_STALL_S and z >= 0.9 * lift:
+            unlocked = True  # it only creeps now, against the rising spring
+            break
     moved = 0.0
     if unlocked:
         # 2. travel with the lift held where it is (pulling on would ring against the lever's top stop)
@@ -290,23 +296,24 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
         while (prog.k - k_start) * 0.002 < timeout:
             s = prog.cycle(sel, push, lim)
             moved = d * (prog.pos(s)[0] - x0)
-            if moved >= abs(dx) - 0.0005:
+            if moved >= abs(dx) - 0.0005 or -d * prog.reaction(s)[0] > BLOCKED * lateral_force:
                 break
             if moved > best + 2e-4:
                 best, k_best = moved, prog.k
             elif (prog.k - k_best) * 0.002 > STALL_S:
                 break
-    # 3. lower it into the gate: hold x, ramp the pull down from what holds the lever now
+    # 3. lower it into the gate: hold x, ramp the pull down from what holds the lever now to nothing, so its own
+    # spring takes it in at the pace the tool follows
     sel = (0, 0, 1, 0, 0, 0)
     lim = limits((0.0, 0.0, PULL_SPEED), selection=sel)
     start = max(-prog.reaction()[2], 0.0)
     n = int(SEAT_S / 0.002)
     wrench = [0.0] * 6
     for i in range(n):
-        wrench[2] = start + (-2.0 - start) * (i + 1) / n
+        wrench[2] = start * (1.0 - (i + 1) / n)
         prog.cycle(sel, wrench, lim)
     # ... and follow it in until it sits at its original depth (seated) or stops moving, then a short hold
-    wrench[2] = -2.0
+    wrench[2] = 0.0
     k_start = k_best = prog.k
     best = prog.pos()[2]
     while (prog.k - k_start) * 0.002 < SEAT_TIMEOUT_S:
@@ -317,8 +324,7 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
             best, k_best = z, prog.k
         elif (prog.k - k_best) * 0.002 > 0.2:
             break
-    for _ in range(int(HOLD_S / 0.002)):
-        prog.cycle(sel, wrench, lim)
+    prog.hold(int(HOLD_S / 0.002))
     robot.force_mode_stop()
     robot.gripper.move(0.0, 1.0, GRIP_FORCE)
     prog.finish()

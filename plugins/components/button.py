@@ -155,11 +155,11 @@ class Button(ComponentType):
 
     def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
         """A randomised button and press. Ranges: MIL-STD-1472 push-buttons (actuation 2.5-12 N, travel 1.5-5 mm);
-        commanded force 1.3-2.2x the actuation force, as the cockpit files command it."""
+        commanded force 1.6-2.4x the actuation force, as the cockpit files command it (1.67x, 2x)."""
         travel = float(rng.uniform(1.5e-3, 5e-3))
         f_act = float(rng.uniform(2.5, 12.0))
         latching = bool(rng.random() < 0.5)
-        command = min(f_act * float(rng.uniform(1.3, 2.2)), 30.0)
+        command = min(f_act * float(rng.uniform(1.6, 2.4)), 30.0)
         params = {"travel_m": travel, "snap_at_m": travel * float(rng.uniform(0.45, 0.75)),
                   "actuation_force_n": f_act, "snap_drop": float(rng.uniform(0.2, 0.5)), "latching": latching,
                   "cap_size_m": float(rng.uniform(0.010, 0.024)), "command_force_n": command}
@@ -286,28 +286,27 @@ class ButtonMechanism(Mechanism):
     def state(self):
         return self.value
 
-    def begin_action(self) -> None:
+    def reset_trackers(self) -> None:
         self.actuations = 0
         self.max_x = self.x
 
     def label(self, action, args, state_before) -> int:
         return 1 if self.actuations > 0 else 0
 
-    def set_fault(self, name, rng, context=None) -> None:
-        context = context or {}
+    def restore(self) -> None:
         self.offset_u = self.offset_v = 0.0
         self.conditions = {}
-        self.friction = self.drawn["friction_fraction"] * float(self.component.params["actuation_force_n"])
         self.f_act = float(self.component.params["actuation_force_n"])
+        self.friction = self.drawn["friction_fraction"] * self.f_act
         self.f_pre = self.drawn["preload_fraction"] * self.f_act
-        if name is None:
-            self.fault = None
-            return
+
+    def set_fault(self, name, rng, context=None) -> None:
+        context = context or {}
         command = self.ct.command_force(self.component, context.get("args") or {})
         if name == "stuck":
             self.friction = float(rng.uniform(3.0, 6.0)) * command  # jammed guide
         elif name == "stiff_spring":
-            self.f_act = float(rng.uniform(1.6, 2.5)) * command
+            self.f_act = float(rng.uniform(2.0, 3.0)) * command  # above the force-mode overshoot (<= 1.8x)
             self.f_pre = self.drawn["preload_fraction"] * self.f_act
         elif name == "misaligned_bezel":
             r = 0.005  # the finger radius the cockpit is built for; the clearance covers larger fingers

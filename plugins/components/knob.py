@@ -230,11 +230,11 @@ class KnobMechanism(Mechanism):
         self._phi0 = 0.0
         self.theta_start = self.theta
         self.slip_cap: float | None = None
-        self._reset_physics()
+        self.restore()
         if fault is not None:
             self.set_fault(fault, rng)
 
-    def _reset_physics(self) -> None:
+    def restore(self) -> None:
         p = self.component.params
         self.T = float(p["detent_torque_nm"])
         self.friction = float(p.get("friction_nm", 0.1 * self.T))
@@ -315,7 +315,7 @@ class KnobMechanism(Mechanism):
             return None
         return k % self.count if not self.end_stops else int(k)
 
-    def begin_action(self) -> None:
+    def reset_trackers(self) -> None:
         self.theta_start = self.theta
 
     def label(self, action, args, state_before) -> int:
@@ -331,11 +331,6 @@ class KnobMechanism(Mechanism):
     def set_fault(self, name, rng, context=None) -> None:
         context = context or {}
         args = context.get("args") or {}
-        self._reset_physics()
-        self.conditions = {}
-        if name is None:
-            self.fault = None
-            return
         command = self.ct.command_torque(self.component, args)
         if name == "stiff_detent":
             self.T = float(rng.uniform(1.3, 2.0)) * command

@@ -134,7 +134,7 @@ class LandingGear(PositionedType):
                 "max_force_n": 50.0}
 
 
-LATERAL_SPEED = 0.04  # m/s: the gear lever's long travel in ~2.5 s, within the real 2500-3000 sample recordings
+LATERAL_SPEED = 0.03  # m/s: the gear lever's long travel in ~3 s, towards the real 2500-3000 sample recordings
 
 
 @hookimpl

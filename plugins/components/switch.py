@@ -303,7 +303,7 @@ class SwitchMechanism(Mechanism):
         k = self.index_now()
         return None if k is None else self.component.params["positions"][k]
 
-    def begin_action(self) -> None:
+    def reset_trackers(self) -> None:
         self.start_index = self.index_now()
         self.held_max = self.start_index
         self._held_cycles = 0
@@ -317,18 +317,17 @@ class SwitchMechanism(Mechanism):
             return 0
         return min(abs(k - start), 2)
 
-    def set_fault(self, name, rng, context=None) -> None:
-        context = context or {}
+    def restore(self) -> None:
         self.conditions = {}
         self._set_torque(float(self.component.params["throw_force_n"]))
-        if name is None:
-            self.fault = None
-            return
+
+    def set_fault(self, name, rng, context=None) -> None:
+        context = context or {}
         command = self.ct.command_force(self.component, context.get("args") or {})
         if name == "stuck":
             self.friction = float(rng.uniform(3.0, 6.0)) * command * self.L
         elif name == "stiff_spring":
-            self._set_torque(float(rng.uniform(1.6, 2.5)) * command)
+            self._set_torque(float(rng.uniform(2.0, 3.0)) * command)  # above the force-mode overshoot
         elif name == "insufficient_force":
             self.conditions = {"force_cap_n": float(rng.uniform(0.3, 0.6)) * float(self.component.params["throw_force_n"])}
         else:

@@ -64,7 +64,7 @@ components:
     name: A/SKID & N/W STRG
     type: switch
     panel: main_panel
-    position: [-0.400, 0.690, -0.040]
+    position: [-0.250, 0.690, -0.040]
     normal: [0, -1, 0]
     x_axis: [0, 0, 1]
     body: {size: [0.008, 0.008, 0.010], offset: [0, 0, -0.005]}

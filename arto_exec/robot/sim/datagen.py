@@ -227,3 +227,19 @@ def generate(type_name: str, count: int, seed: int, out: str | os.PathLike, *, b
                 progress(len(paths))
     return paths
 
+
+
+def trial(type_name: str, seed: int, *, fault: str | None = None, target_class: int | None = None) -> dict:
+    """One randomised actuation of a type under a condition (used by the per-type tests and benchmarks): the
+    label the physics produced, the class the condition is declared to produce and the recording."""
+    from ...plugins import get_plugins
+
+    ct = get_plugins().component_types[type_name]
+    s_scene, s_robot = np.random.SeedSequence(seed).spawn(2)
+    rng = np.random.default_rng(s_scene)
+    scene = make_scene(ct, rng, fault=fault, intent_class=target_class)
+    robot = SimRobot([scene.component], scene.q, rng=np.random.default_rng(s_robot), tool=scene.tool)
+    rec = run_scene(ct, scene, robot)
+    declared = (ct.faults[fault].expected_class if fault is not None
+                else ct.success_class(scene.component, scene.action, scene.args, scene.state))
+    return {"label": rec.meta["label"], "declared": int(declared), "recording": rec, "scene": scene}

@@ -3,8 +3,8 @@
 On each compliant axis of the task frame the TCP velocity obeys ``dv/dt = gain * K * (w_target - w_est) - C * v``
 and is clipped at the axis' speed limit. ``C`` grows with ``forceModeSetDamping`` (0: the TCP keeps its speed, 1: it
 stops at once), ``gain`` is ``forceModeSetGainScaling``. ``w_est`` is the controller's own view of the wrench the
-tool applies: the F/T reading after a transport delay, scaled and low-pass filtered. That lag is what makes the
-loop overshoot and ring: slowly (about 1 Hz) on a soft button spring, at a few Hz on stiff contact (a hard bottom, a
+tool applies: the F/T reading after a transport delay, scaled, and filtered in two parts: a fast one (the TCP
+slows within tens of ms of touching) and a slow one. The slow part is what makes the loop overshoot and ring: slowly (about 1 Hz) on a soft button spring, at a few Hz on stiff contact (a hard bottom, a
 lever at its stop), as in the paper's Fig. 2a. Non-compliant axes hold the pose they had when they became
 non-compliant. Force mode starts moving after a short start latency.
 
@@ -33,7 +33,9 @@ C_MIN = 15.0  # 1/s at damping 0: a little dissipation remains (assumption)
 C_SLOPE = 2000.0  # 1/s per unit damping: C(0.005) = 25/s (tau 0.04 s), C(1) = 2015/s (stops within a cycle)
 HOLD_GAIN = 20.0  # 1/s: correction of drift on the non-compliant translational axes
 CONTROL_DELAY_CYCLES = (3, 6)  # transport delay of the wrench into the controller, 6-12 ms (assumption)
-ESTIMATE_LAG_S = (0.12, 0.25)  # low-pass of the controller's wrench estimate (fitted to the overshoots above)
+ESTIMATE_LAG_S = (0.15, 0.3)  # slow low-pass of the controller's wrench estimate (fitted to the overshoots above)
+ESTIMATE_FAST_S = 0.015  # ... and its fast part: the real TCP slows within ~50 ms of touching (ATC_5 2N, 0.92 s)
+ESTIMATE_FAST_SHARE = (0.4, 0.6)  # share of the fast part
 START_LATENCY_S = (0.0, 0.16)  # force mode starts moving after this (ATC_5: 0.16 s, AUTOBRAKE: none)
 
 
@@ -70,7 +72,9 @@ class ForceMode:
             start_latency_s = float(rng.uniform(*START_LATENCY_S)) if rng else 0.0
         self.start_latency_s = float(start_latency_s)
         self._latency_left = 0.0
+        self.fast_share = float(rng.uniform(*ESTIMATE_FAST_SHARE)) if rng else float(np.mean(ESTIMATE_FAST_SHARE))
         self._est = [0.0] * 6
+        self._est_fast = [0.0] * 6
         # the controller regulates on its own wrench estimate: F/T gain error and offset (force accuracy ~4 N)
         self.estimate_gain = float(estimate_gain)
         self.estimate_offset = [0.0] * 6 if estimate_offset is None else [float(v) for v in estimate_offset]
@@ -120,10 +124,13 @@ class ForceMode:
         g, eo = self.estimate_gain, self.estimate_offset
         self._delay.append([w * g + o for w, o in zip(w_true, eo)])
         a = dt / (self.estimate_lag_s + dt)
-        est = self._est
+        af = dt / (ESTIMATE_FAST_S + dt)
+        est, fast = self._est, self._est_fast
         for i, w in enumerate(self._delay[0]):
             est[i] += (w - est[i]) * a
-        fx, fy, fz, tx, ty, tz = est
+            fast[i] += (w - fast[i]) * af
+        s = self.fast_share
+        fx, fy, fz, tx, ty, tz = [s * f + (1.0 - s) * e for f, e in zip(fast, est)]
         R = self._R
         ox, oy, oz = self._o
         px, py, pz = p
@@ -169,6 +176,7 @@ class ForceMode:
 
     def describe(self) -> dict:
         return {"delay_cycles": self.delay_cycles, "estimate_gain": self.estimate_gain,
-                "estimate_lag_s": self.estimate_lag_s, "start_latency_s": self.start_latency_s,
+                "estimate_lag_s": self.estimate_lag_s, "estimate_fast_share": self.fast_share,
+                "start_latency_s": self.start_latency_s,
                 "estimate_offset": list(self.estimate_offset), "damping": self.damping,
                 "gain_scaling": self.gain_scaling}

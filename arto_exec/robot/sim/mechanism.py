@@ -70,6 +70,7 @@ class Mechanism:
         self.drawn: dict[str, Any] = {}  # hidden parameters drawn for this mechanism (for the metadata)
         self.awake = False  # True while the mechanism moves on its own (a lever springing back)
         self.in_contact = False
+        self._clear_pending = False
 
     # ---- frames ----------------------------------------------------------------------------------------------
     def local(self, p: tuple) -> tuple[float, float, float]:
@@ -114,18 +115,34 @@ class Mechanism:
         raise NotImplementedError
 
     def begin_action(self) -> None:
-        """Reset the trackers that the label of the coming action is computed from."""
+        """A new action starts (the F/T sensor is zeroed): a cleared fault's physics go back to nominal now, and
+        the trackers the coming label is computed from restart."""
+        if self._clear_pending:
+            self._clear_pending = False
+            self.fault = None
+            self.restore()
+        self.reset_trackers()
+
+    def reset_trackers(self) -> None:
+        """Restart what ``label`` looks at (the state before, extremes reached)."""
+
+    def restore(self) -> None:
+        """Nominal physics again, keeping where the control physically is."""
 
     def label(self, action: str, args: dict, state_before: Any) -> int:
         """The class the last action ended in, from the simulated physics."""
         raise NotImplementedError
 
-    def set_fault(self, name: str | None, rng: np.random.Generator, context: dict | None = None) -> None:
-        """Impose a catalog fault (None clears it). ``context``: action, args, state of the coming step if known."""
-        if name is not None:
-            raise ValueError(f"{type(self).__name__} has no fault {name!r}")
-        self.fault = None
+    def set_fault(self, name: str, rng: np.random.Generator, context: dict | None = None) -> None:
+        """Impose a catalog fault. ``context``: action, args, state of the coming step, if known."""
+        raise ValueError(f"{type(self).__name__} has no fault {name!r}")
+
+    def clear_fault(self) -> None:
+        """The fault is over: robot-side conditions end now; the mechanism's own condition stays until the next
+        action begins, so what the faulted action did (and its label) is left as it was."""
         self.conditions = {}
+        if self.fault is not None:
+            self._clear_pending = True
 
     def describe(self) -> dict[str, Any]:
         return {"fault": self.fault, **self.drawn}

@@ -147,6 +147,7 @@ class SimRobot:
         self._pose = self.arm.pose()
         self._reported = self.sensor.read(self._w_true, 0.002)
         self.cycles = 0
+        self._dts: list[float] = []
 
     # ---- connection ------------------------------------------------------------------------------------------
     def connect(self) -> None:
@@ -177,8 +178,19 @@ class SimRobot:
                 program_running=self.program_running, connected=self.connected, gripper_position=self.gripper.pos)
         return s
 
+    def reset_timing(self) -> None:
+        self._dts = []
+
+    def timing_stats(self) -> dict[str, Any]:
+        """Loop statistics in the shape the ur backend reports (the sample intervals of the simulated host)."""
+        d = np.asarray(self._dts)
+        f = (lambda fn: float(fn(d)) if len(d) else None)
+        return {"period_target_s": 0.002, "cycles": len(d), "period_mean_s": f(np.mean), "period_std_s": f(np.std),
+                "period_min_s": f(np.min), "period_max_s": f(np.max), "simulated": True}
+
     def _advance(self) -> None:
         dt, repeat = self.clock.next()
+        self._dts.append(dt)
         self.t += dt
         self.cycles += 1
         arm = self.arm
@@ -323,13 +335,15 @@ class SimRobot:
         mech = self.mechanisms[component_id]
         context = {"action": action, "args": dict(args or {}), "state": comp.state if state is None else state}
         if fault_name is None:
-            mech.set_fault(None, self._fault_rng, context)
+            mech.clear_fault()
             self.fm.force_cap = None
             self.robot_fault = None
             return
         if fault_name in ROBOT_FAULTS:
             self.robot_fault = RobotFaultSchedule(fault_name, self._fault_rng, comp)
             return
+        mech._clear_pending = False
+        mech.restore()
         mech.set_fault(fault_name, self._fault_rng, context)
         cond = mech.conditions
         self.fm.force_cap = cond.get("force_cap_n")
