@@ -40,7 +40,7 @@ class ProgressDisplay:
     @hookimpl
     def arto_step_finished(self, run: Any, step: Any, result: Any) -> None:
         self.done += 1
-        conf = f" p={result.confidence:.3f}" if result.confidence is not None else ""
+        conf = f" p={result.confidence:.3f}" if result.class_index is not None and result.confidence is not None else ""
         cause = f" — {result.cause}" if result.cause and result.outcome is not Outcome.PASS else ""
         self.console.print(f"      [{STYLE[result.outcome]}]{result.outcome.value}[/]{conf}{cause}")
 
@@ -54,7 +54,7 @@ def results_table(results: list[Any], title: str) -> Table:
         table.add_row(
             r.step_id, r.component, r.action, f"[{STYLE[r.outcome]}]{r.outcome.value}[/]",
             "" if r.class_index is None else f"{r.class_index}: {r.class_label or ''}",
-            "" if r.confidence is None else f"{r.confidence:.3f}",
+            "" if r.confidence is None or r.class_index is None else f"{r.confidence:.3f}",
             (r.cause or "") if r.outcome is not Outcome.PASS else "",
             f"{robot_s:.1f} s" if robot_s else "",
         )

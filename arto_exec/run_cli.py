@@ -131,7 +131,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     finally:
         if display is not None:
             plugins.pm.unregister(name="arto_exec.progress")
-    console = Console()
+    console = Console(width=None if sys.stdout.isatty() else 160)
     console.print(results_table(outcome.results, f"{proc.id}: {proc.title}"))
     try:
         from .report import compile_run

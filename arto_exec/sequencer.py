@@ -109,7 +109,7 @@ class Sequencer:
                     if self.interrupted:
                         aborted, reason = True, INTERRUPTED
                     elif res.outcome is Outcome.ERROR and not aborted:
-                        aborted, reason = True, f"step {step.id} ended in ERROR: {res.cause}"
+                        aborted, reason = True, f"not run: step {step.id} ended in ERROR"
                 results.append(res)
                 log.write("step_finished", step_id=step.id, result=res.to_dict())
                 hook.arto_step_finished(run=info, step=step, result=res)

@@ -63,10 +63,13 @@ class CollisionWorld:
     """Robot parts + cockpit boxes in one Pinocchio GeometryModel, with the pairs that are checked."""
 
     def __init__(self, model: UR5e, obstacles: list[Obstacle], margin: float = DEFAULT_MARGIN_M,
-                 contact_margin: float = DEFAULT_CONTACT_MARGIN_M) -> None:
+                 contact_margin: float = DEFAULT_CONTACT_MARGIN_M,
+                 envelope: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         if margin < 0 or contact_margin < 0:
             raise ValueError("margins must not be negative")
         self.model = model
+        # The TCP must stay inside the cockpit workspace box: the supervisor stops the robot when it leaves it.
+        self.envelope = None if envelope is None else (np.asarray(envelope[0], float), np.asarray(envelope[1], float))
         self.margin = float(margin)
         self.contact_margin = float(min(contact_margin, margin))
         self.parts = robot_parts(model)
@@ -231,9 +234,18 @@ class Checker:
         Q = np.atleast_2d(np.asarray(Q, float))
         if len(Q) == 0:
             return -1
-        hits = pin.computeCollisionsInParallel(1, self.pool, np.asfortranarray(Q.T), True, True)
-        hit = np.flatnonzero(hits)
+        hits = np.asarray(pin.computeCollisionsInParallel(1, self.pool, np.asfortranarray(Q.T), True, True), bool)
+        outside = self.outside_envelope(Q)
+        hit = np.flatnonzero(hits | outside)
         return int(hit[0]) if len(hit) else -1
+
+    def outside_envelope(self, Q: np.ndarray) -> np.ndarray:
+        """For each configuration of Q (N, 6): is the TCP outside the workspace envelope?"""
+        env = self.world.envelope
+        if env is None:
+            return np.zeros(len(Q), bool)
+        p = self.world.model.tcp_positions_batch(Q)
+        return np.any((p < env[0]) | (p > env[1]), axis=1)
 
     def collides(self, q: np.ndarray) -> bool:
         return self.first_collision(np.asarray(q, float)[None]) >= 0
@@ -247,7 +259,10 @@ class Checker:
             if self.active[k] and self.gdata.collisionResults[k].isCollision():
                 d = pin.computeDistance(world.geom, self.gdata, k).min_distance
                 found.append((d, world.names[a], world.names[b]))
-        return [(a, b) for _, a, b in sorted(found)]
+        out = [(a, b) for _, a, b in sorted(found)]
+        if self.outside_envelope(np.asarray(q, float)[None])[0]:
+            out.append(("tcp", "the workspace envelope"))
+        return out
 
     def clearance(self, Q: np.ndarray) -> Clearance:
         """Exact minimum distance between the robot and the cockpit over the configurations Q.

@@ -32,6 +32,9 @@ APPROACH_CANDIDATES = 2  # blocked pre-approach solutions tried with RRT-Connect
 SAMPLING_BOX_RAD = np.pi / 2  # RRT samples within the endpoints' joint box widened by this
 
 
+ENVELOPE_INSET_M = 0.01  # planned TCP paths keep this far inside the workspace box the supervisor enforces
+
+
 class Planner:
     def __init__(self, cockpit: Cockpit, *, margin: float = DEFAULT_MARGIN_M, speed_factor: float = 0.25,
                  contact_margin: float = DEFAULT_CONTACT_MARGIN_M, seed: int = 0,
@@ -55,7 +58,9 @@ class Planner:
                     if c.params.get("offsets_m") is not None)
         if key not in self._worlds:
             obstacles = cockpit_obstacles(self.cockpit, states)
-            self._worlds[key] = CollisionWorld(self.ur, obstacles, self.margin, self.contact_margin)
+            inset = ENVELOPE_INSET_M
+            envelope = (self.cockpit.workspace_min + inset, self.cockpit.workspace_max - inset)
+            self._worlds[key] = CollisionWorld(self.ur, obstacles, self.margin, self.contact_margin, envelope)
         return self._worlds[key]
 
     def _rng(self, rng: np.random.Generator | int | None) -> np.random.Generator:
