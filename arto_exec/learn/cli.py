@@ -25,6 +25,9 @@ def register(sub: Any) -> None:
     p.add_argument("--arch", choices=ARCHITECTURES, help="network family (default: the type's configuration)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=JSON",
+                   help="override a validator configuration key for this training (recorded in the model), "
+                        "e.g. --set 'conv=[[16,40,10],[32,20,5]]' --set training.epochs=60")
     p.add_argument("--analyze", action="store_true",
                    help="propose channels and branch groups from the data (PCA, energy, correlation) and report them")
     p.add_argument("--json", action="store_true")
@@ -104,13 +107,33 @@ def cmd_train(args: argparse.Namespace) -> int:
         desc["provenance"] = prov
     log = (lambda s: print(s, file=sys.stderr)) if args.verbose else (lambda s: None)
     model, summary = train(ct.name, recs, plugin_cfg=ct.validator, classes=ct.classes, arch=args.arch,
-                           seed=args.seed, data_description=desc, threads=args.threads, log=log, ctype=ct)
+                           seed=args.seed, data_description=desc, threads=args.threads, log=log, ctype=ct,
+                           overrides=parse_overrides(args.set))
     model.save(Path(args.out))
     out.update({"model": str(args.out), "sha256": model.sha256, "parameters": summary["parameters"],
                 "timings": summary["timings"], "epochs": summary["fit"], "thresholds": model.thresholds,
                 "metrics": {k: v for k, v in summary["metrics"].items() if not k.endswith("_accepted")}})
     _print(out, args.json, _train_text)
     return EXIT_OK
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """``KEY=JSON`` pairs (dots reach into nested keys: ``training.epochs=60``) -> a nested override dict."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        try:
+            if not sep or not key:
+                raise ValueError("expected KEY=JSON")
+            value = json.loads(raw)
+        except (ValueError, json.JSONDecodeError) as exc:
+            raise InputError(InputProblem("(command line)", 0, 0, "--set", f"{item!r}: {exc}")) from None
+        node = out
+        *parents, leaf = key.split(".")
+        for k in parents:
+            node = node.setdefault(k, {})
+        node[leaf] = value
+    return out
 
 
 def evaluate_folder(validator: Any, items: list[tuple[Path, Recording]], ctype: Any = None) -> dict[str, Any]:

@@ -22,6 +22,7 @@ COMMON: dict[str, Any] = {
     "conv": [[16, 40, 8], [32, 20, 4]],
     "conv2d": [[8, [5, 5], [2, 2]], [16, [3, 3], [2, 2]]],
     "dense": [64, 16],
+    "global_pool": "max",  # "max" (the paper's GlobalMaxPooling) | "maxmean"
     "ff_dense": [128, 64, 16],
     "ff_pool": 10,
     "dropout": 0.3,
@@ -55,17 +56,17 @@ TYPE_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 
 
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     out = copy.deepcopy(base)
     for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else copy.deepcopy(v)
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else copy.deepcopy(v)
     return out
 
 
 def resolve(type_name: str, plugin_cfg: dict[str, Any] | None, classes: dict[int, str] | None = None,
             arch: str | None = None) -> dict[str, Any]:
     """The full configuration of ``type_name``: COMMON < TYPE_DEFAULTS < plugin dict < ``arch`` override."""
-    cfg = _merge(_merge(COMMON, TYPE_DEFAULTS.get(type_name, {})), plugin_cfg or {})
+    cfg = merge(merge(COMMON, TYPE_DEFAULTS.get(type_name, {})), plugin_cfg or {})
     if arch:
         cfg["architecture"] = arch
     if classes is not None:
@@ -100,12 +101,13 @@ def branch_specs(cfg: dict[str, Any]) -> list[BranchSpec]:
     sch = scaleogram_channels(cfg)
     conv = tuple(tuple(l) for l in cfg["conv"])
     conv2d = tuple((l[0], tuple(l[1]), tuple(l[2])) for l in cfg["conv2d"])
+    gp = str(cfg.get("global_pool", "max"))
 
     def b1(names):
-        return BranchSpec("1d", tuple(ch.index(n) for n in names), conv)
+        return BranchSpec("1d", tuple(ch.index(n) for n in names), conv, global_pool=gp)
 
     def b2(names):
-        return BranchSpec("2d", tuple(sch.index(n) for n in names), conv2d)
+        return BranchSpec("2d", tuple(sch.index(n) for n in names), conv2d, global_pool=gp)
 
     arch = cfg["architecture"]
     if arch == "ff":

@@ -16,21 +16,31 @@ import torch
 from torch import nn
 
 
+GLOBAL_POOLS = ("max", "maxmean")
+
+
 @dataclass(frozen=True)
 class BranchSpec:
     kind: str  # "1d" | "2d" | "dense"
     inputs: tuple[int, ...]  # channel indices into the 1D input (2d: into the scaleogram stack)
     layers: tuple[tuple, ...]  # 1d: (filters, kernel, stride); 2d: (filters, (kh, kw), (sh, sw)); dense: (units,)
     pool: int = 1  # dense branches: average-pool factor over time
+    # conv branches: "max" = GlobalMaxPooling (the paper); "maxmean" = max and mean side by side (the mean says
+    # how long or how often a pattern is present, which a maximum cannot: two detents or one)
+    global_pool: str = "max"
+
+    def __post_init__(self) -> None:
+        if self.global_pool not in GLOBAL_POOLS:
+            raise ValueError(f"global pooling {self.global_pool!r} not one of {GLOBAL_POOLS}")
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "inputs": list(self.inputs), "layers": [list(_listify(l)) for l in self.layers],
-                "pool": self.pool}
+                "pool": self.pool, "global_pool": self.global_pool}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "BranchSpec":
         return cls(d["kind"], tuple(d["inputs"]), tuple(tuple(_tupleify(x) for x in l) for l in d["layers"]),
-                   int(d.get("pool", 1)))
+                   int(d.get("pool", 1)), str(d.get("global_pool", "max")))
 
 
 def _listify(layer):
@@ -66,7 +76,7 @@ class _Branch(nn.Module):
             size = [(n - ki) // si + 1 for n, ki, si in zip(size, k, s)]
             c = filters
         self.body = nn.Sequential(*layers)
-        self.out_features = c
+        self.out_features = c * (2 if spec.global_pool == "maxmean" else 1)
         self.out_size = tuple(size)
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
@@ -74,7 +84,10 @@ class _Branch(nn.Module):
         if self.spec.kind == "dense":
             return self.body(torch.flatten(self.pool(x), 1)), None
         a = self.body(x)
-        return torch.amax(a, dim=tuple(range(2, a.dim()))), a
+        dims = tuple(range(2, a.dim()))
+        if self.spec.global_pool == "maxmean":
+            return torch.cat([torch.amax(a, dim=dims), torch.mean(a, dim=dims)], dim=1), a
+        return torch.amax(a, dim=dims), a
 
 
 class BranchNet(nn.Module):

@@ -15,9 +15,10 @@ from torch import nn
 from .. import __version__
 from ..recording import Recording
 from ..signals.augment import augment
+from ..signals.pipeline import UnusableRecording, check_recording
 from ..signals.scaling import StandardScaler
 from .calibration import expected_calibration_error, fit_temperature, logits_of, nll, softmax
-from .config import branch_specs, preprocess_config, resolve
+from .config import branch_specs, merge, preprocess_config, resolve
 from .dataset import commanded_class, prepare, scaleogram_stack, stratified_split, tensors
 from .metrics import evaluation
 from .model_io import TrainedModel
@@ -34,6 +35,14 @@ def _augment_batch(xb: np.ndarray, aug: dict[str, Any], noise: np.ndarray, rng: 
             out[i] = augment(out[i], rng, dilation=float(aug["dilation"]), shift=int(aug["shift"]),
                              noise_std=noise * float(aug["noise"]))
     return out
+
+
+def _usable(rec: Recording) -> bool:
+    try:
+        check_recording(rec)
+    except UnusableRecording:
+        return False
+    return True
 
 
 def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarray, Xv: np.ndarray,
@@ -88,9 +97,11 @@ def train(type_name: str, recs: list[Recording], *, plugin_cfg: dict[str, Any] |
     """Train a validator for ``type_name`` on labelled recordings; returns the model and a training summary.
     ``ctype`` (the component-type plugin) tells the commanded success of recordings whose type has several."""
     t_start = time.perf_counter()
-    cfg = resolve(type_name, {**(plugin_cfg or {}), **(overrides or {})}, classes, arch)
+    cfg = resolve(type_name, merge(plugin_cfg or {}, overrides or {}), classes, arch)
     pcfg = preprocess_config(cfg)
     n_classes = max(cfg["classes"]) + 1
+    n_given = len(recs)
+    recs = [r for r in recs if _usable(r)]  # the validator refuses these at inference too (abstains)
     labels = np.array([r.label for r in recs], dtype=int)
     bad = sorted(set(labels.tolist()) - set(cfg["classes"]))
     if bad:
@@ -143,7 +154,8 @@ def train(type_name: str, recs: list[Recording], *, plugin_cfg: dict[str, Any] |
         "version": __version__,
         "metrics": metrics,
         "training": {"seed": seed, "split": {"train": len(tr), "validation": len(va), "test": len(te)},
-                     "class_counts": np.bincount(labels, minlength=n_classes).tolist(), **fit,
+                     "class_counts": np.bincount(labels, minlength=n_classes).tolist(),
+                     "unusable_skipped": n_given - len(recs), **fit,
                      "timings": timings, "threads": threads},
         "training_data": data_description or {},
         "preprocessing": pcfg.to_dict(),

@@ -155,7 +155,8 @@ class LeverMechanism(Mechanism):
     # ---- the step ----
     def step(self, tool: Tool):
         loc = self.local(tool.p)
-        held = self.grip.update(tool, loc, (self.s, 0.0, self.h))
+        held = self.grip.update(tool, loc, (self.s, 0.0, self.h),
+                                between=self.grip.engaged or self.grip_width(tool) is not None)
         dt = tool.dt
         b_h = self.drawn["lift_damping_per_n"] * self.unlock
         b_s = self.drawn["lateral_damping_n_s_m"]

@@ -12,7 +12,7 @@ from arto_exec.robot.sim.mechanism import Mechanism, Tool, implicit_step
 from ._program import Program, limits
 
 # ---- actuation program --------------------------------------------------------------------------------------------
-HOLD_S = 0.5  # time held after contact when the step gives no hold_s
+HOLD_S = 0.8  # time held after contact when the step gives no hold_s (real recordings: 800-1000 samples)
 PRESS_SPEED_LIMIT = 0.05  # m/s along the normal; the admittance sets the actual approach speed (a few mm/s per N)
 CONTACT_TIMEOUT_S = 3.0  # nothing touched within this: release and let the validator see an empty press
 OVERTRAVEL_M = 0.004  # beyond standoff + travel + this, nothing is there to press: stop
@@ -163,7 +163,7 @@ class Button(ComponentType):
         params = {"travel_m": travel, "snap_at_m": travel * float(rng.uniform(0.45, 0.75)),
                   "actuation_force_n": f_act, "snap_drop": float(rng.uniform(0.2, 0.5)), "latching": latching,
                   "cap_size_m": float(rng.uniform(0.010, 0.024)), "command_force_n": command}
-        args = {"hold_s": float(rng.uniform(0.3, 0.7))}
+        args = {"hold_s": float(rng.uniform(0.5, 1.0))}
         state = ("on" if rng.random() < 0.5 else "off") if latching else "off"
         return {"params": params, "state": state, "action": "press", "args": args,
                 "max_force_n": min(45.0, 2.5 * command + 5.0)}

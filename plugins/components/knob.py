@@ -20,11 +20,12 @@ TYPICAL_PAD_TORSION = 15.0  # N m/rad, the middle of the simulated grasps (ToolG
 # ---- actuation program --------------------------------------------------------------------------------------------
 GRIP_FORCE = 0.4  # Hand-E force fraction (about 85 N)
 GRIP_SPEED = 0.6
-TURN_SPEED = 0.6  # rad/s limit about the normal
+TURN_SPEED = 0.35  # rad/s limit about the normal
+CLAMP_HOLD_S = 0.3  # recorded hold after the grasp, before turning (as the real "clamp then" recordings)
 STOP_SHORT = 0.1  # of a detent: stop turning this short of the target, the detent pulls the knob in
-TURN_TIMEOUT_PER_DETENT_S = 2.0
+TURN_TIMEOUT_PER_DETENT_S = 3.0
 STALL_S = 0.4
-SETTLE_S = 0.25
+SETTLE_S = 0.4
 
 
 class Knob(ComponentType):
@@ -142,13 +143,15 @@ class Knob(ComponentType):
         robot = ctx.robot
         robot.gripper.move(1.0, GRIP_SPEED, GRIP_FORCE)  # blocks until the fingers stop on the knob
         prog = Program(ctx)
+        prog.hold(int(CLAMP_HOLD_S / 0.002))
         # only the rotation is compliant: against the stiff grasp the force loop would ring on the other axes
         sel = (0, 0, 0, 0, 0, 1)
         turn = [0.0, 0.0, 0.0, 0.0, 0.0, sign * torque]
         lim = limits((0.0, 0.0, 0.0), (0.0, 0.0, TURN_SPEED), selection=sel)
         goal = (abs(n) - STOP_SHORT) * step
-        best, k_best, peak = 0.0, 0, 0.0
-        while prog.k * 0.002 < abs(n) * TURN_TIMEOUT_PER_DETENT_S + 1.0:
+        best, k_best, peak = 0.0, prog.k, 0.0
+        k0 = prog.k
+        while (prog.k - k0) * 0.002 < abs(n) * TURN_TIMEOUT_PER_DETENT_S + 1.0:
             s = prog.cycle(sel, turn, lim)
             turned = sign * prog.turned(s)
             peak = max(peak, abs(prog.reaction_torque_z(s)))
@@ -226,6 +229,7 @@ class KnobMechanism(Mechanism):
             "cap_height_m": float(rng.uniform(0.008, 0.015)),  # graspable height of the cap
         }
         self.theta = int(component.state) * self.step_angle
+        self.phase = 0.0
         self.grip = PadGrip()
         self._phi0 = 0.0
         self.theta_start = self.theta
@@ -239,14 +243,14 @@ class KnobMechanism(Mechanism):
         self.T = float(p["detent_torque_nm"])
         self.friction = float(p.get("friction_nm", 0.1 * self.T))
         self.slip_cap = None
-        if self.step_angle != self.declared_step:  # back to the declared knob, in the detent it is nearest to
-            self.theta = round(self.theta / self.step_angle) * self.declared_step
-            self.step_angle = self.declared_step
+        self.step_angle = self.declared_step  # the declared knob again, at the detent nearest to where it is
+        self.phase = 0.0
+        self.theta = round(self.theta / self.declared_step) * self.declared_step
 
     def detent(self, th: float) -> tuple[float, float]:
         a = 2.0 * math.pi / self.step_angle
-        tau = self.T * math.sin(a * th)
-        k = self.T * a * math.cos(a * th)
+        tau = self.T * math.sin(a * (th - self.phase))
+        k = self.T * a * math.cos(a * (th - self.phase))
         if self.end_stops:
             hi = (self.count - 1) * self.declared_step
             if th < 0.0:
@@ -267,7 +271,8 @@ class KnobMechanism(Mechanism):
         loc = self.local(tool.p)
         phi = self.tool_angle(tool.R)
         was = self.grip.engaged
-        held = self.grip.update(tool, loc, (0.0, 0.0, 0.0), phi, self.theta)
+        held = self.grip.update(tool, loc, (0.0, 0.0, 0.0), phi, self.theta,
+                                between=was or self.grip_width(tool) is not None)
         if held and not was:
             self._phi0 = phi
         if not held:
@@ -306,7 +311,7 @@ class KnobMechanism(Mechanism):
 
     # ---- bookkeeping ----
     def position_float(self) -> float:
-        return self.theta / self.step_angle
+        return (self.theta - self.phase) / self.step_angle
 
     def state(self):
         f = self.position_float()
@@ -346,7 +351,7 @@ class KnobMechanism(Mechanism):
             lag = 0.5 * (self.T + self.friction) / TYPICAL_PAD_TORSION
             turn = (n - STOP_SHORT) * self.declared_step - lag
             self.step_angle = turn / (k + 0.5 + float(rng.uniform(-0.08, 0.08)))
-            self.theta = round(self.theta / self.declared_step) * self.step_angle
+            self.phase = self.theta  # its detents sit where this knob is now, at the other spacing
         elif name == "slipping_grasp":
             self.slip_cap = float(rng.uniform(0.3, 0.6)) * self.T  # oily cap: the pads cannot pass the detent
         else:

@@ -1,7 +1,7 @@
 """The simulated UR5e arm: the planner's Pinocchio model, joint tracking of servo targets, TCP twist tracking.
 
 Tracking figures are modelled, not fitted (the real recordings hold force-mode actions only):
-- ``servoJ``: critically damped second-order tracking with natural frequency sqrt(gain) (gain 300 -> 17 rad/s) and
+- ``servoJ``: critically damped second-order tracking with natural frequency 2 sqrt(gain) (gain 300 -> 35 rad/s) and
   velocity feed-forward of the target, the feed-forward smoothed over the lookahead time: a lag of a few cycles on
   a smooth stream, more on a jerky one, like the real controller.
 - force mode / stop: the joints follow the commanded TCP twist with a first-order lag (the joint servo bandwidth)
@@ -17,11 +17,13 @@ import pinocchio as pin
 
 from ...planning.ur5e import QD_MAX, shared_model
 
+SERVO_OMEGA_PER_SQRT_GAIN = 2.0  # gain 300 -> 35 rad/s: at rest again ~0.1 s after the stream stops
 TWIST_LAG_S = 0.008  # joint-servo lag of the actual TCP twist behind the force-mode command
 STOP_TIME_S = 0.03  # deceleration time constant of servo_stop / force_mode_stop / protective stop
 QD_LIMIT = float(np.min(QD_MAX))  # the UR5e limits are the same on every joint (180 deg/s)
-JINV_REFRESH = 8  # cycles between Jacobian inversions (the arm moves < 0.1 mrad meanwhile)
+JINV_REFRESH = 16  # cycles between Jacobian inversions (the arm moves < 0.2 mrad meanwhile)
 DLS_LAMBDA = 1e-3  # damped least squares near singularities
+_DLS = DLS_LAMBDA**2 * np.eye(6)
 
 
 class Arm:
@@ -63,7 +65,7 @@ class Arm:
 
     def _refresh_jinv(self) -> None:
         J = pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        self._jinv = J.T @ np.linalg.inv(J @ J.T + DLS_LAMBDA**2 * np.eye(6))
+        self._jinv = J.T @ np.linalg.inv(J @ J.T + _DLS)
         self._jinv_age = 0
 
     def jacobian_condition(self) -> float:
@@ -77,15 +79,16 @@ class Arm:
         if peak > 1.0:
             qd /= peak
         self.qd = qd
-        self.q += qd * dt
-        self.update()
+        q = self.q = self.q + qd * dt  # a new array: states handed out keep theirs
+        pin.framesForwardKinematics(self.model, self.data, q)
+        h = self.data.oMf[self.fid].homogeneous.reshape(-1).tolist()
+        self.pl = (h[3], h[7], h[11])
+        self.Rl = (h[0], h[1], h[2], h[4], h[5], h[6], h[8], h[9], h[10])
 
     def step_twist(self, twist_cmd, dt: float) -> None:
         """Follow a commanded TCP twist [v, w] (base frame, about the TCP), 6 floats."""
         a = dt / (TWIST_LAG_S + dt)
-        tw = self._tw
-        for i in range(6):
-            tw[i] += (twist_cmd[i] - tw[i]) * a
+        tw = self._tw = [t + (c - t) * a for t, c in zip(self._tw, twist_cmd)]
         if self._jinv_age >= JINV_REFRESH:
             self._refresh_jinv()
         self._jinv_age += 1
@@ -100,7 +103,7 @@ class Arm:
         self._servo_prev = q_target.copy()
         a = dt / (max(lookahead, dt) * 0.5 + dt)
         self._servo_vff += (v_target - self._servo_vff) * a
-        w = math.sqrt(max(gain, 1.0))
+        w = SERVO_OMEGA_PER_SQRT_GAIN * math.sqrt(max(gain, 1.0))
         acc = w * w * (q_target - self.q) + 2.0 * w * (self._servo_vff - self.qd)
         self._integrate(self.qd + acc * dt, dt)
         self._tw = [0.0] * 6

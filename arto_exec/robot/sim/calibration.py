@@ -94,11 +94,24 @@ def press_force(rec: Recording) -> np.ndarray:
     return signal.filtfilt(b, a, f)
 
 
+def contact_onset(f: np.ndarray, command_n: float, end: int | None = None) -> int | None:
+    """First sample of the filtered press force above a third of the command (at least 0.6 N, 3x the noise) that
+    stays above for 50 ms."""
+    end = len(f) if end is None else int(end)
+    above = f[:end] > max(0.35 * command_n, 0.6)
+    run = 0
+    for i, a in enumerate(above):
+        run = run + 1 if a else 0
+        if run == 25:
+            return i - 24
+    return None
+
+
 def press_stats(rec: Recording, command_n: float, end: int | None = None) -> dict[str, float]:
     """Contact onset, peak, plateau (last 0.25 s before ``end``), transient duration, ringing frequency."""
     f = press_force(rec)
     end = len(f) if end is None else int(end)
-    onset = int(np.argmax(f[:end] > 0.25 * command_n)) if np.any(f[:end] > 0.25 * command_n) else None
+    onset = contact_onset(f, command_n, end)
     if onset is None:
         return {"contact": 0.0}
     k_peak = onset + int(np.argmax(f[onset:end]))
@@ -117,3 +130,72 @@ def press_stats(rec: Recording, command_n: float, end: int | None = None) -> dic
 
 def real_presses(folder: str | Path) -> dict[str, dict[str, float]]:
     return {name: press_stats(read_real(folder, name), cmd) for name, cmd in REAL_PRESSES.items()}
+
+
+# ---- the simulated side ----------------------------------------------------------------------------------------------
+# Scenes that mirror the real files: a free push at 1 N (ATC_5 1N: nothing is touched), a 2 N press on a stiff,
+# small ATC-like key (the real one snapped at 2.9 N under its 2 N command) and a 10 N press on an AUTOBRAKE-like
+# key (6 N, latching, as in the demo cockpit).
+SIM_PRESSES = {
+    "BUTTON/ATC_5__Butt_2N_800_n10.csv": (
+        {"travel_m": 0.002, "snap_at_m": 0.0004, "preload_fraction": 0.75, "actuation_force_n": 2.8,
+         "snap_drop": 0.5, "latching": False, "cap_size_m": 0.012, "command_force_n": 2.0}, 0.7),
+    "BUTTON/AUTOBRAKE__Butt_10N_1000_n82.csv": (
+        {"travel_m": 0.004, "snap_at_m": 0.0025, "actuation_force_n": 6.0, "snap_drop": 0.35, "latching": True,
+         "cap_size_m": 0.022, "command_force_n": 10.0}, 1.2),
+}
+
+
+def _free_push(seed: int, cycles: int = 800) -> Recording:
+    from ...transforms import pose_from_frame
+    from .datagen import random_arm
+    from .robot import SimRobot
+
+    rng = np.random.default_rng(seed)
+    robot = SimRobot([], random_arm(rng), rng=rng)
+    robot.zero_ft_sensor()
+    p, R = robot.arm.p, robot.arm.R
+    frame = list(pose_from_frame(p, np.column_stack([R[:, 0], -R[:, 1], -R[:, 2]])))
+    rows = []
+    for _ in range(cycles):
+        robot.force_mode(frame, [0, 0, 1, 0, 0, 0], [0, 0, -1.0, 0, 0, 0], 2, [0.005, 0.005, 0.05, 0.1, 0.1, 0.1])
+        robot.wait_period(robot.init_period())
+        s = robot.state()
+        rows.append(np.concatenate([[s.t], s.tcp_pose, s.tcp_force, s.q]))
+    a = np.array(rows)
+    return Recording(a[:, 0] - a[0, 0], a[:, 1:7], a[:, 7:13], a[:, 13:19])
+
+
+def sim_idle(seeds=range(6)) -> dict[str, Any]:
+    return pooled_noise([(_free_push(s).wrench[50:], CHANNELS) for s in seeds])
+
+
+def sim_timing(seeds=range(6)) -> dict[str, float]:
+    return pooled_timing([_free_push(s).t for s in seeds])
+
+
+def simulate_press(params: dict, hold_s: float, seed: int) -> tuple[Recording, float]:
+    from ...plugins import get_plugins
+    from .datagen import run_scene, scene_for
+    from .robot import SimRobot
+
+    ct = get_plugins().component_types["button"]
+    sc = {"params": dict(params), "state": "off", "action": "press", "args": {"hold_s": hold_s},
+          "max_force_n": 40.0}
+    rng = np.random.default_rng(seed)
+    scene = scene_for(ct, sc, rng)
+    robot = SimRobot([scene.component], scene.q, rng=np.random.default_rng(seed + 10_000), tool=scene.tool)
+    rec = run_scene(ct, scene, robot)
+    return rec, float(params["command_force_n"])
+
+
+def sim_presses(seeds=range(6)) -> dict[str, dict[str, float]]:
+    out = {}
+    for name, (params, hold) in SIM_PRESSES.items():
+        stats = []
+        for s in seeds:
+            rec, cmd = simulate_press(params, hold, s)
+            stats.append(press_stats(rec, cmd, end=rec.meta["notes"].get("release_sample")))
+        keys = [k for k in stats[0] if all(k in st for st in stats)]
+        out[name] = {k: float(np.nanmean([st[k] for st in stats])) for k in keys}
+    return out

@@ -175,7 +175,6 @@ def run_scene(ct: Any, scene: Scene, robot: SimRobot, meta_extra: dict | None = 
                            state=scene.state, approach=spec, supervisor=LeanSupervisor(limits, comp.id),
                            recorder=Recorder(4096))
     ctx.last = robot.state()
-    t0 = robot.t
     error = None
     try:
         ct.actuate(ctx)
@@ -193,7 +192,8 @@ def run_scene(ct: Any, scene: Scene, robot: SimRobot, meta_extra: dict | None = 
         **(meta_extra or {}),
     }
     rec = ctx.recorder.to_recording(meta)
-    rec.t -= t0
+    if len(rec):  # seconds from the start of the recorded action, the first sample one interval in (as in ARTO)
+        rec.t -= rec.t[0] - robot.clock.median_s
     return rec
 
 

@@ -39,6 +39,9 @@ ESTIMATE_FAST_SHARE = (0.4, 0.6)  # share of the fast part
 START_LATENCY_S = (0.0, 0.16)  # force mode starts moving after this (ATC_5: 0.16 s, AUTOBRAKE: none)
 
 
+ZERO6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 def damping_rate(damping: float) -> float:
     return C_MIN + C_SLOPE * float(damping)
 
@@ -75,6 +78,9 @@ class ForceMode:
         self.fast_share = float(rng.uniform(*ESTIMATE_FAST_SHARE)) if rng else float(np.mean(ESTIMATE_FAST_SHARE))
         self._est = [0.0] * 6
         self._est_fast = [0.0] * 6
+        self._settled = True
+        self._kf = FREE_SPEED_PER_N * damping_rate(DEFAULT_DAMPING)
+        self._kt = FREE_SPEED_PER_NM * damping_rate(DEFAULT_DAMPING)
         # the controller regulates on its own wrench estimate: F/T gain error and offset (force accuracy ~4 N)
         self.estimate_gain = float(estimate_gain)
         self.estimate_offset = [0.0] * 6 if estimate_offset is None else [float(v) for v in estimate_offset]
@@ -119,56 +125,63 @@ class ForceMode:
         self._v = [0.0] * 6
 
     # ---- the control law -------------------------------------------------------------------------------------
-    def twist(self, p: tuple, w_true: list, dt: float) -> tuple:
+    def twist(self, p: tuple, w_true, dt: float) -> tuple:
         """Commanded TCP twist (base frame) for this cycle, from the wrench measured ``delay`` cycles ago."""
-        g, eo = self.estimate_gain, self.estimate_offset
-        self._delay.append([w * g + o for w, o in zip(w_true, eo)])
-        a = dt / (self.estimate_lag_s + dt)
-        af = dt / (ESTIMATE_FAST_S + dt)
-        est, fast = self._est, self._est_fast
-        for i, w in enumerate(self._delay[0]):
-            est[i] += (w - est[i]) * a
-            fast[i] += (w - fast[i]) * af
-        s = self.fast_share
-        fx, fy, fz, tx, ty, tz = [s * f + (1.0 - s) * e for f, e in zip(fast, est)]
+        delay = self._delay
+        quiet = not (w_true[0] or w_true[1] or w_true[2] or w_true[3] or w_true[4] or w_true[5])
+        if quiet and self._settled:
+            fx = fy = fz = tx = ty = tz = 0.0  # nothing touched for a while: the estimate has decayed to zero
+            delay.append(ZERO6)
+        else:
+            g, eo = self.estimate_gain, self.estimate_offset
+            delay.append([w * g + o for w, o in zip(w_true, eo)])
+            a = dt / (self.estimate_lag_s + dt)
+            af = dt / (ESTIMATE_FAST_S + dt)
+            est, fast = self._est, self._est_fast
+            for i, w in enumerate(delay[0]):
+                est[i] += (w - est[i]) * a
+                fast[i] += (w - fast[i]) * af
+            sh = self.fast_share
+            fx, fy, fz, tx, ty, tz = [sh * f + (1.0 - sh) * e for f, e in zip(fast, est)]
+            self._settled = quiet and max(map(abs, est)) < 1e-6 and max(map(abs, fast)) < 1e-6
+            if self._settled:
+                self._est = [0.0] * 6
+                self._est_fast = [0.0] * 6
         R = self._R
         ox, oy, oz = self._o
         px, py, pz = p
         dx, dy, dz = px - ox, py - oy, pz - oz
-        # torque about the task origin: T + (p - o) x F
-        tx += dy * fz - dz * fy
-        ty += dz * fx - dx * fz
-        tz += dx * fy - dy * fx
+        sel, wr, lim = self._cmd
         # task-frame coordinates (R^T * base); the applied wrench is minus the reaction the sensor reports
         x = (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz, R[2] * dx + R[5] * dy + R[8] * dz)
-        app = (-(R[0] * fx + R[3] * fy + R[6] * fz), -(R[1] * fx + R[4] * fy + R[7] * fz),
-               -(R[2] * fx + R[5] * fy + R[8] * fz), -(R[0] * tx + R[3] * ty + R[6] * tz),
-               -(R[1] * tx + R[4] * ty + R[7] * tz), -(R[2] * tx + R[5] * ty + R[8] * tz))
-        sel, wr, lim = self._cmd
+        app = [-(R[0] * fx + R[3] * fy + R[6] * fz), -(R[1] * fx + R[4] * fy + R[7] * fz),
+               -(R[2] * fx + R[5] * fy + R[8] * fz), 0.0, 0.0, 0.0]
+        if sel[3] or sel[4] or sel[5]:
+            # torque about the task origin: T + (p - o) x F
+            tx += dy * fz - dz * fy
+            ty += dz * fx - dx * fz
+            tz += dx * fy - dy * fx
+            app[3] = -(R[0] * tx + R[3] * ty + R[6] * tz)
+            app[4] = -(R[1] * tx + R[4] * ty + R[7] * tz)
+            app[5] = -(R[2] * tx + R[5] * ty + R[8] * tz)
         if sel != self._eff_sel:
             self._ref = list(x)  # the axes that turn non-compliant hold where they are now
             self._eff_sel = sel
-        c = damping_rate(self.damping)
-        kf = FREE_SPEED_PER_N * damping_rate(DEFAULT_DAMPING) * self.gain_scaling
-        kt = FREE_SPEED_PER_NM * damping_rate(DEFAULT_DAMPING) * self.gain_scaling
+        den = 1.0 + dt * damping_rate(self.damping)
+        kf = self._kf * self.gain_scaling * dt
+        kt = self._kt * self.gain_scaling * dt
         v = self._v
-        den = 1.0 + dt * c
+        ref = self._ref
         for i in range(6):
             if sel[i]:
-                vi = (v[i] + dt * (kf if i < 3 else kt) * (wr[i] - app[i])) / den
+                vi = (v[i] + (kf if i < 3 else kt) * (wr[i] - app[i])) / den
                 li = abs(lim[i])
-                if vi > li:
-                    vi = li
-                elif vi < -li:
-                    vi = -li
-                v[i] = vi
-            elif i < 3:
-                v[i] = HOLD_GAIN * (self._ref[i] - x[i])
+                v[i] = li if vi > li else (-li if vi < -li else vi)
             else:
-                v[i] = 0.0
+                v[i] = HOLD_GAIN * (ref[i] - x[i]) if i < 3 else 0.0
         if self._latency_left > 0.0:
             self._latency_left -= dt
-            v[:] = [0.0] * 6
+            v[:] = ZERO6
         vx, vy, vz, wx, wy, wz = v
         return (R[0] * vx + R[1] * vy + R[2] * vz, R[3] * vx + R[4] * vy + R[5] * vz,
                 R[6] * vx + R[7] * vy + R[8] * vz, R[0] * wx + R[1] * wy + R[2] * wz,

@@ -13,6 +13,9 @@ from ..protocol import SAFETY_NORMAL, SAFETY_REDUCED, RobotState
 from ..supervisor import Supervisor
 
 
+_NORMAL = (SAFETY_NORMAL, SAFETY_REDUCED)
+
+
 class LeanSupervisor(Supervisor):
     def __init__(self, limits, what: str = "") -> None:
         super().__init__(limits, what)
@@ -23,22 +26,25 @@ class LeanSupervisor(Supervisor):
         self._edge_t = 0.98 * float(lim.torque_range_nm)
         self._wmin = [float(v) for v in lim.workspace_min]
         self._wmax = [float(v) for v in lim.workspace_max]
+        self._dirty = False  # the saturation counters may be non-zero (set when the full check ran)
 
     def check(self, s: RobotState) -> None:
-        if s.connected and s.program_running and s.safety_mode in (SAFETY_NORMAL, SAFETY_REDUCED):
+        if s.connected and s.program_running and s.safety_mode in _NORMAL:
             fx, fy, fz, tx, ty, tz = s.tcp_force.tolist()
-            x, y, z = s.tcp_pose[:3].tolist()
+            x, y, z, rx, ry, rz = s.tcp_pose.tolist()
             f = math.sqrt(fx * fx + fy * fy + fz * fz)
             t = math.sqrt(tx * tx + ty * ty + tz * tz)
             ef, et = self._edge_f, self._edge_t
             lo, hi = self._wmin, self._wmax
-            if (f <= self._fmax and t <= self._tmax and math.isfinite(f + t + x + y + z)
-                    and max(abs(fx), abs(fy), abs(fz)) < ef and max(abs(tx), abs(ty), abs(tz)) < et
-                    and lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]
-                    and math.isfinite(sum(s.tcp_pose[3:].tolist()))):
+            if (f <= self._fmax and t <= self._tmax and math.isfinite(f + t + x + y + z + rx + ry + rz)
+                    and -ef < fx < ef and -ef < fy < ef and -ef < fz < ef
+                    and -et < tx < et and -et < ty < et and -et < tz < et
+                    and lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]):
                 # what Supervisor._check_saturation would do with no channel at the range edge
                 self._prev = s.tcp_force
-                if self._flat.any():
+                if self._dirty:
                     self._flat = np.zeros(6, dtype=int)
+                    self._dirty = False
                 return
+        self._dirty = True
         super().check(s)

@@ -177,10 +177,13 @@ class PadGrip:
         self.slipped = 0.0  # total slip [m] (diagnostics)
 
     def update(self, tool: Tool, tool_local: tuple, handle: tuple, tool_angle: float = 0.0,
-               handle_angle: float = 0.0) -> bool:
-        """Engage (on closing) or release (on opening); returns whether the handle is held."""
+               handle_angle: float = 0.0, between: bool = True) -> bool:
+        """Engage (on closing, if this part is the one between the fingers) or release (on opening); returns
+        whether the handle is held."""
         if tool.grip_force > 0.0:
             if not self.engaged:
+                if not between:
+                    return False
                 self.engaged = True
                 self.anchor = [h - t for h, t in zip(handle, tool_local)]
                 self.anchor[1] = 0.0  # the fingers close along the component y axis and centre the part

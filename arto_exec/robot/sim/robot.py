@@ -64,7 +64,8 @@ class SimGripper:
 
     # ---- physics ----
     def moving(self) -> bool:
-        return abs(self.target - self.pos) > 1e-9 and self.blocked_at is None
+        closing_on_part = self.blocked_at is not None and self.target > self.pos
+        return abs(self.target - self.pos) > 1e-9 and not closing_on_part
 
     def grip_force(self) -> float:
         if self.blocked_at is not None and self.target > self.pos - 1e-9:
@@ -172,10 +173,10 @@ class SimRobot:
     def state(self) -> RobotState:
         s = self._state
         if s is None:
-            s = self._state = RobotState(
-                t=self.t, q=self.arm.q.copy(), qd=self.arm.qd.copy(), tcp_pose=np.array(self._pose),
-                tcp_force=np.array(self._reported), safety_mode=self.safety_mode,
-                program_running=self.program_running, connected=self.connected, gripper_position=self.gripper.pos)
+            # the arm replaces (never mutates) its q and qd arrays, so the state can hold them as they are
+            s = self._state = RobotState(self.t, self.arm.q, self.arm.qd, np.array(self._pose),
+                                         np.array(self._reported), self.safety_mode, self.program_running,
+                                         self.connected, self.gripper.pos)
         return s
 
     def reset_timing(self) -> None:
@@ -207,14 +208,15 @@ class SimRobot:
         tool.p, tool.R, tool.dt, tool.t = arm.pl, arm.Rl, dt, self.t
         near = self._nearby()
         gripper = self.gripper
-        width = None
-        for m in near:
-            width = m.grip_width(tool)
-            if width is not None:
-                break
-        gripper.advance(dt, width)
-        tool.grip_force = gripper.grip_force()
-        tool.gripper = gripper.pos
+        if gripper.target != gripper.pos or gripper.blocked_at is not None:
+            width = None
+            for m in near:
+                width = m.grip_width(tool)
+                if width is not None:
+                    break
+            gripper.advance(dt, width)
+            tool.grip_force = gripper.grip_force()
+            tool.gripper = gripper.pos
         w = ZERO_WRENCH
         for m in near:
             wm = m.step(tool)

@@ -1,0 +1,88 @@
+"""Speed of the simulator, printed as JSON (not a test: timings depend on the machine and its load).
+
+  .venv/bin/python benchmarks/simulator.py                 # actions per type + 1000 button recordings, 2 workers
+  .venv/bin/python benchmarks/simulator.py --count 200 --types button knob
+
+Figures: ``realtime_factor`` = recorded robot time / wall time of one action on one core (goal >= 100), with the
+datagen supervisor (``LeanSupervisor``) and with the stock ``Supervisor``; ``physics_us_per_cycle`` = one
+``wait_period`` + ``state`` with nothing recorded; ``generate`` = wall seconds for ``--count`` recordings of the
+first type with ``--workers`` processes (goal: 1000 in < 60 s on the 2-core machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from arto_exec.plugins import get_plugins  # noqa: E402
+from arto_exec.robot.sim import datagen  # noqa: E402
+from arto_exec.robot.sim.robot import SimRobot  # noqa: E402
+from arto_exec.robot.supervisor import Supervisor  # noqa: E402
+
+
+def action_speed(type_name: str, n: int, stock_supervisor: bool) -> dict:
+    ct = get_plugins().component_types[type_name]
+    samples, wall, robot_time = 0, 0.0, 0.0
+    original = datagen.LeanSupervisor
+    if stock_supervisor:
+        datagen.LeanSupervisor = Supervisor  # the sequencer's supervisor, for comparison
+    try:
+        for i in range(n):
+            rng = np.random.default_rng(1000 + i)
+            fault, intent = datagen.pick_intent(ct, rng, True, i)
+            scene = datagen.make_scene(ct, rng, fault=fault, intent_class=intent)
+            robot = SimRobot([scene.component], scene.q, rng=np.random.default_rng(i), tool=scene.tool)
+            t0 = time.perf_counter()
+            rec = datagen.run_scene(ct, scene, robot)
+            wall += time.perf_counter() - t0
+            samples += len(rec)
+            robot_time += float(rec.t[-1] - rec.t[0]) if len(rec) > 1 else 0.0
+    finally:
+        datagen.LeanSupervisor = original
+    return {"actions": n, "samples": samples, "wall_s": round(wall, 3), "us_per_sample": round(wall / samples * 1e6, 1),
+            "realtime_factor": round(robot_time / wall, 1)}
+
+
+def physics_speed(cycles: int = 5000) -> float:
+    ct = get_plugins().component_types["button"]
+    scene = datagen.make_scene(ct, np.random.default_rng(0), fault=None, intent_class=1)
+    robot = SimRobot([scene.component], scene.q, rng=np.random.default_rng(1), tool=scene.tool)
+    frame, sel, w, lim = [0.0] * 6, [0, 0, 1, 0, 0, 0], [0, 0, 0, 0, 0, 0], [0.01, 0.01, 0.05, 0.1, 0.1, 0.1]
+    t0 = time.perf_counter()
+    for _ in range(cycles):
+        robot.force_mode(frame, sel, w, 2, lim)
+        robot.wait_period(robot.init_period())
+        robot.state()
+    return (time.perf_counter() - t0) / cycles * 1e6
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--types", nargs="*", default=["button", "switch", "knob", "flap", "ldg", "speedbrake"])
+    ap.add_argument("--actions", type=int, default=12, help="actions per type for the real-time factor")
+    ap.add_argument("--count", type=int, default=1000, help="recordings generated for the first type (0: skip)")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    out: dict = {"cpu_count": os.cpu_count(), "physics_us_per_cycle": round(physics_speed(), 1), "actions": {}}
+    for t in args.types:
+        out["actions"][t] = {"lean_supervisor": action_speed(t, args.actions, False),
+                             "stock_supervisor": action_speed(t, max(2, args.actions // 3), True)}
+    if args.count:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            datagen.generate(args.types[0], args.count, 0, tmp, balanced=True, workers=args.workers)
+            out["generate"] = {"type": args.types[0], "count": args.count, "workers": args.workers,
+                               "wall_s": round(time.perf_counter() - t0, 2)}
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,91 @@
+"""The product as a test engineer uses it: ``arto-exec run`` of the demo procedures on the simulator.
+
+Nominal runs pass every step; injected physical faults make exactly those steps FAIL (or INCONCLUSIVE, never
+PASS) with the expected cause while the rest pass; a protective stop mid-procedure gives ERROR, SKIPPED for the
+rest, exit code 3 and a complete, verifiable report.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from repo_paths import REPO
+
+from arto_exec.cli import main
+from arto_exec.report import verify_archive
+
+PROCS = {p.stem: p for p in sorted((REPO / "procedures").glob("*.yaml"))}
+MODELS = REPO / "models"
+TYPES = ("button", "switch", "knob", "flap", "ldg", "speedbrake")
+
+pytestmark = pytest.mark.skipif(
+    not all((MODELS / t / "metadata.json").exists() for t in TYPES),
+    reason="the shipped validator models are missing from models/ (see docs/validators.md to reproduce them)",
+)
+
+
+def run(procedure: str, archive: Path, *extra: str) -> tuple[int, dict]:
+    rc = main(["run", str(PROCS[procedure]), "--archive", str(archive), "--quiet", "--seed", "3", *extra])
+    runs = sorted(p for p in archive.iterdir() if p.is_dir() and not p.name.startswith("."))
+    assert runs, "no archived run"
+    record = json.loads((runs[-1] / "record.json").read_text())
+    return rc, record
+
+
+def outcomes(record: dict) -> dict[str, str]:
+    return {s["id"]: s["outcome"] for s in record["steps"]}
+
+
+@pytest.mark.parametrize("procedure", sorted(PROCS))
+def test_nominal_procedure_passes_every_step(procedure, tmp_path):
+    rc, record = run(procedure, tmp_path)
+    assert set(outcomes(record).values()) == {"PASS"}, outcomes(record)
+    assert rc == 0
+    assert verify_archive(tmp_path).ok
+
+
+FAULTS = {
+    "a320_gear_and_flaps": {"ldg_up": "weak_pull", "flap_2": "gate_stuck", "sb_full": "short_travel"},
+    "a320_fcu_autobrake": {"hdg_left_2": "stiff_detent", "ab_med": "stuck"},
+    "a320_pedestal_atc": {"key_2": "misaligned_bezel", "alt_rptg_off": "stuck"},
+}
+
+
+@pytest.mark.parametrize("procedure", sorted(FAULTS))
+def test_injected_faults_fail_exactly_those_steps(procedure, tmp_path):
+    faults = FAULTS[procedure]
+    rc, record = run(procedure, tmp_path, *[a for s, f in faults.items() for a in ("--fault", f"{s}={f}")])
+    got = outcomes(record)
+    assert rc == 1
+    for step, outcome in got.items():
+        if step in faults:
+            assert outcome in ("FAIL", "INCONCLUSIVE"), (step, outcome)
+        else:
+            assert outcome in ("PASS", "SKIPPED"), (step, outcome)
+    skipped = [s for s, o in got.items() if o == "SKIPPED"]
+    # a step is only skipped when its own component's state became unknown after an earlier faulted step
+    steps = {s["id"]: s for s in record["steps"]}
+    for s in skipped:
+        assert "unknown after step" in (steps[s].get("cause") or ""), steps[s]
+    for step in faults:
+        if got[step] == "FAIL":
+            assert steps[step]["cause"], steps[step]
+    assert verify_archive(tmp_path).ok
+
+
+def test_protective_stop_mid_procedure(tmp_path):
+    rc, record = run("a320_gear_and_flaps", tmp_path, "--fault", "flap_2=protective_stop")
+    got = outcomes(record)
+    order = [s["id"] for s in record["steps"]]
+    i = order.index("flap_2")
+    assert rc == 3
+    assert got["flap_2"] == "ERROR"
+    assert all(got[s] == "PASS" for s in order[:i])
+    assert all(got[s] == "SKIPPED" for s in order[i + 1:])
+    step = next(s for s in record["steps"] if s["id"] == "flap_2")
+    assert "protective stop" in step["cause"]
+    assert step.get("recording")  # the partial recording is archived
+    assert record["complete"] is True
+    assert verify_archive(tmp_path).ok
