@@ -97,7 +97,8 @@ def make_robot(url: str, proc: Procedure, plugins: Plugins, *, seed: int, faults
                                       f"(installed: {', '.join(sorted(plugins.backends))})"))
     if scheme != "sim" and faults:
         raise InputError(InputProblem("--fault", 0, 0, ",".join(faults), "fault injection is refused on a real robot"))
-    return factory(url, cockpit=proc.cockpit, seed=seed, faults=faults, station=None)
+    # Step faults are injected by the sequencer, step by step (robot.set_fault), not at construction.
+    return factory(url, cockpit=proc.cockpit, seed=seed, faults=None, station=None)
 
 
 def speed_factor(proc: Procedure, robot: Any) -> float:

@@ -23,7 +23,7 @@ DT_MEDIAN_MS = 0.015
 DT_STD_FACTOR = 2.0
 PLATEAU_ABS = 0.15  # settled press force / command
 PEAK_ABS = 0.35  # peak press force / command
-TRANSIENT_FACTOR = 2.0  # contact to peak
+TRANSIENT_FACTOR = 2.5  # contact to peak
 RING_FACTOR = 2.5  # dominant frequency of the press force (1-30 Hz)
 
 

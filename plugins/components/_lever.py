@@ -3,8 +3,9 @@
 Mechanism, in the component frame: the handle sits at lateral travel ``s`` (along x, metres from the component's
 position; the positions are at ``offsets_m``) and lift ``h`` (along +z, out of the panel). At every position there
 is a gate slot: seated in it (h = 0) the lever cannot move sideways; it must first be lifted (pulled out) against a
-preloaded spring past the gate plate, ``h_plate`` = 85 % of the lift, before it travels. Between slots it rides on
-the plate; released over a slot it drops in and locks. Lateral travel meets Coulomb friction, detent bumps centred
+preloaded spring (60 % of the unlock force at rest, the full unlock force where it clears) past the gate plate,
+``h_plate`` = 85 % of the lift, before it travels. Between slots it rides on the plate; released over a slot (or
+on the chamfered lead-in beside it) it drops in and locks. Lateral travel meets Coulomb friction, detent bumps centred
 on the positions and, for the landing gear, a spring back towards the lock it left. Hard stops a little beyond the
 end positions. The gripper's rubber pads hold the handle compliantly (``PadGrip``).
 
@@ -29,6 +30,8 @@ SEATED = 0.3  # lift fraction below which the lever counts as seated
 ABRUPT_SPEED = 0.05  # m/s: seating faster than this is an abrupt release (class 2 of the landing gear)
 K_STOP = 2e5  # N/m, seat, plate, walls, end stops
 K_WALL = 5e4
+WALL_M = 0.002  # how far past a slot's edge its wall acts (further out, the plate holds the lever up instead)
+CHAMFER_M = 0.003  # lead-in chamfer on the upper half of each slot wall
 
 # ---- program ------------------------------------------------------------------------------------------------------
 GRIP_FORCE = 0.5
@@ -39,6 +42,8 @@ PULL_CREEP_M = 3e-4  # less than this in PULL_STALL_S counts as no longer rising
 OVERPULL_M = 0.0015  # the TCP goes this far past the lift: the handle lags it by the pads' give
 STALL_S = 0.5
 BLOCKED = 0.8  # of the lateral force: the lever is against something, stop pushing
+GRASP_STIFFNESS = 1.2e4  # N/m, nominal give of the Hand-E pads + printed fingertips (the tool's own figure)
+MAX_GIVE_M = 0.003
 SEAT_S = 0.5  # pull ramped down over this: the lever goes into its gate at a few mm/s
 HOLD_S = 0.2
 SEAT_TIMEOUT_S = 2.0
@@ -64,6 +69,7 @@ class LeverMechanism(Mechanism):
         self.grip = PadGrip()
         self.target: int | None = None
         self.gates = list(self.declared)
+        self._ends = (min(self.gates) - STOP_MARGIN_M, max(self.gates) + STOP_MARGIN_M)
         k0 = self.names.index(str(component.state))
         self.s = self.gates[k0]
         self.h = 0.0
@@ -83,11 +89,17 @@ class LeverMechanism(Mechanism):
         if self.gates != self.declared:  # back to the declared gates, in the slot the lever is nearest to
             k = self.nearest(self.s)
             self.gates = list(self.declared)
+            self._ends = (min(self.gates) - STOP_MARGIN_M, max(self.gates) + STOP_MARGIN_M)
             self.s = self.gates[k]
 
     # ---- geometry ----
     def nearest(self, s: float) -> int:
-        return min(range(len(self.gates)), key=lambda k: abs(s - self.gates[k]))
+        best, dist = 0, abs(s - self.gates[0])
+        for k in range(1, len(self.gates)):
+            d = abs(s - self.gates[k])
+            if d < dist:
+                best, dist = k, d
+        return best
 
     def slot(self, s: float) -> int | None:
         k = self.nearest(s)
@@ -100,12 +112,31 @@ class LeverMechanism(Mechanism):
         return None
 
     # ---- forces the lever resists with (positive pushes towards -s / -h) and their slopes ----
+    def chamfer(self, d: float) -> float:
+        """Height of the gate plate's edge at lateral offset ``d`` from a slot: the upper half of each slot wall is
+        chamfered over ``CHAMFER_M`` (the lead-in that guides a lever dropping into its gate)."""
+        plate = PLATE * self.lift
+        out = abs(d) - GATE_HALF_M
+        if out <= 0.0:
+            return 0.0
+        return plate * (0.5 + 0.5 * min(out / CHAMFER_M, 1.0))
+
     def resist_h(self, s: float, h: float) -> tuple[float, float]:
-        k_spring = 0.4 * self.unlock / self.lift
-        f, k = self.unlock * 0.6 + k_spring * h, k_spring
-        floor = 0.0 if self.slot(s) is not None else PLATE * self.lift
-        if h < floor:
-            f += K_STOP * (h - floor)
+        plate = PLATE * self.lift
+        # the spring rises to the unlock force where the lever clears the plate, then stays there
+        k_spring = 0.4 * self.unlock / plate
+        if h < plate:
+            f, k = self.unlock * 0.6 + k_spring * h, k_spring
+        else:
+            f, k = self.unlock, 0.0
+        d = s - self.gates[self.nearest(s)]
+        if abs(d) > GATE_HALF_M and h >= 0.5 * plate:  # deeper in, the slot's walls stop it (resist_s)
+            floor = self.chamfer(d)
+            if h < floor:
+                f += K_STOP * (h - floor)
+                k += K_STOP
+        elif abs(d) <= GATE_HALF_M and h < 0.0:  # the bottom of the slot
+            f += K_STOP * h
             k += K_STOP
         top = self.lift + 0.004
         if h > top:
@@ -113,17 +144,24 @@ class LeverMechanism(Mechanism):
             k += K_STOP
         return f, k
 
-    def resist_s(self, s: float, h: float, moving_sign: float) -> tuple[float, float, float]:
+    def resist_s(self, s: float, h: float) -> tuple[float, float, float]:
         """(force, slope, Coulomb friction) along s."""
         f, k = 0.0, 0.0
         g = self.gates
-        if h < PLATE * self.lift:
-            kslot = self.nearest(s)
-            d = s - g[kslot]
-            if abs(d) > GATE_HALF_M:
-                f += K_WALL * (d - math.copysign(GATE_HALF_M, d))
+        d = s - g[self.nearest(s)]
+        in_slot = abs(d) <= GATE_HALF_M
+        plate = PLATE * self.lift
+        out = abs(d) - GATE_HALF_M
+        if h < 0.5 * plate:
+            if 0.0 < out < WALL_M:  # inside a slot, pushed against its side wall
+                f += K_WALL * math.copysign(out, d)
                 k += K_WALL
-        elif self.detent > 0.0:
+        elif 0.0 < out < CHAMFER_M and h < self.chamfer(d):
+            # on the chamfer: the load on the edge pushes the lever sideways into its slot
+            slope = 0.5 * plate / CHAMFER_M
+            f += K_STOP * (self.chamfer(d) - h) * slope * math.copysign(1.0, d)
+            k += K_STOP * slope * slope
+        if h >= plate and self.detent > 0.0:
             for i in range(len(g) - 1):
                 lo, hi = (g[i], g[i + 1]) if g[i] < g[i + 1] else (g[i + 1], g[i])
                 if lo <= s <= hi:
@@ -132,11 +170,11 @@ class LeverMechanism(Mechanism):
                     f += self.detent * math.sin(2.0 * math.pi * u)
                     k += self.detent * 2.0 * math.pi / span * math.cos(2.0 * math.pi * u)
                     break
-        if self.spring > 0.0 and self.slot(s) is None:
+        if self.spring > 0.0 and not in_slot:
             d = s - self.s_start
             travel = max(abs(g[-1] - g[0]), 1e-3)
             f += math.copysign(self.spring * (0.5 + 0.5 * min(abs(d) / travel, 1.0)), d)
-        lo, hi = min(g) - STOP_MARGIN_M, max(g) + STOP_MARGIN_M
+        lo, hi = self._ends
         if s < lo:
             f += K_STOP * (s - lo)
             k += K_STOP
@@ -149,12 +187,15 @@ class LeverMechanism(Mechanism):
             if past > 0.0:
                 f += K_STOP * past * side
                 k += K_STOP
-        fric = self.friction if h >= PLATE * self.lift or self.slot(s) is None else 0.0
+        fric = self.friction if h >= PLATE * self.lift or not in_slot else 0.0
         return f, k, fric
 
     # ---- the step ----
     def step(self, tool: Tool):
         loc = self.local(tool.p)
+        if tool.grip_force <= 0.0 and not self.grip.engaged and not self.awake:
+            self._track(self.h, tool.dt)
+            return None  # not held, at rest: nothing moves
         held = self.grip.update(tool, loc, (self.s, 0.0, self.h),
                                 between=self.grip.engaged or self.grip_width(tool) is not None)
         dt = tool.dt
@@ -166,7 +207,7 @@ class LeverMechanism(Mechanism):
             tx, ty, tz = self.grip.target(loc)
             f_h, k_h = self.resist_h(self.s, self.h)
             self.h = implicit_step(self.h, kz * (tz - self.h), kz, f_h, k_h, b_h, dt)
-            f_s, k_s, fric = self.resist_s(self.s, self.h, tx - self.s)
+            f_s, k_s, fric = self.resist_s(self.s, self.h)
             self.s = implicit_step(self.s, kx * (tx - self.s), kx, f_s, k_s, b_s, dt, fric)
             force = [kx * (tx - self.s), ky * (ty - 0.0), kz * (tz - self.h)]
             force = self.grip.limit(tool, force, loc, (self.s, 0.0, self.h))
@@ -175,7 +216,7 @@ class LeverMechanism(Mechanism):
         else:
             f_h, k_h = self.resist_h(self.s, self.h)
             self.h = implicit_step(self.h, 0.0, 0.0, f_h, k_h, b_h, dt)
-            f_s, k_s, fric = self.resist_s(self.s, self.h, 0.0)
+            f_s, k_s, fric = self.resist_s(self.s, self.h)
             s_before = self.s
             self.s = implicit_step(self.s, 0.0, 0.0, f_s, k_s, b_s, dt, fric)
             self.awake = abs(self.h - h_before) > 1e-9 or abs(self.s - s_before) > 1e-9
@@ -242,6 +283,7 @@ class LeverMechanism(Mechanism):
             f = float(rng.uniform(0.45, 0.55))
             s0 = self.gates[start]
             self.gates = [s0 + (g - s0) * f for g in self.declared]
+            self._ends = (min(self.gates) - STOP_MARGIN_M, max(self.gates) + STOP_MARGIN_M)
             self.s = self.gates[start]
         else:
             raise ValueError(f"{self.ct.name} has no fault {name!r}; known: {sorted(self.ct.faults)}")
@@ -297,7 +339,10 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
         while (prog.k - k_start) * 0.002 < timeout:
             s = prog.cycle(sel, push, lim)
             moved = d * (prog.pos(s)[0] - x0)
-            if moved >= abs(dx) - 0.0005 or -d * prog.reaction(s)[0] > BLOCKED * lateral_force:
+            resist = -d * prog.reaction(s)[0]
+            # the handle trails the TCP by the grasp's give under the force it takes to move it
+            give = min(max(resist, 0.0) / GRASP_STIFFNESS, MAX_GIVE_M)
+            if moved >= abs(dx) - 0.0005 + give or resist > BLOCKED * lateral_force:
                 break
             if moved > best + 2e-4:
                 best, k_best = moved, prog.k

@@ -159,14 +159,14 @@ class Button(ComponentType):
         travel = float(rng.uniform(1.5e-3, 5e-3))
         f_act = float(rng.uniform(2.5, 12.0))
         latching = bool(rng.random() < 0.5)
-        command = min(f_act * float(rng.uniform(1.6, 2.4)), 30.0)
+        command = min(f_act * float(rng.uniform(1.6, 2.4)), 25.0)
         params = {"travel_m": travel, "snap_at_m": travel * float(rng.uniform(0.45, 0.75)),
                   "actuation_force_n": f_act, "snap_drop": float(rng.uniform(0.2, 0.5)), "latching": latching,
                   "cap_size_m": float(rng.uniform(0.010, 0.024)), "command_force_n": command}
         args = {"hold_s": float(rng.uniform(0.5, 1.0))}
         state = ("on" if rng.random() < 0.5 else "off") if latching else "off"
         return {"params": params, "state": state, "action": "press", "args": args,
-                "max_force_n": min(45.0, 2.5 * command + 5.0)}
+                "max_force_n": 50.0}
 
 
 class ButtonMechanism(Mechanism):

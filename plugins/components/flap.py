@@ -119,16 +119,16 @@ class Flap(PositionedType):
     sim_nominal_classes = (2,)
 
     def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
-        """A randomised FLAP lever: 3-5 gates 20-30 mm apart, 12-30 N gate force (commands stay below the F/T
-        sensor's 50 N range), 8-15 mm lift (no public figures: around the demo cockpit's estimates)."""
+        """A randomised FLAP lever: 3-5 gates 20-30 mm apart, 12-21 N gate force (commands up to 35 N: a stiff
+        pull overshoots ~1.4x, and the F/T sensor is rated 50 N), 8-15 mm lift (no public figures: around the demo cockpit's estimates)."""
         n = int(rng.integers(3, 6))
         spacing = float(rng.uniform(0.020, 0.030))
-        gate = float(rng.uniform(12.0, 30.0))
+        gate = float(rng.uniform(12.0, 21.0))
         params = {"positions": [str(i) for i in range(n - 1)] + ["FULL"],
                   "offsets_m": [spacing * i for i in range(n)], "gate_force_n": gate,
                   "lift_m": float(rng.uniform(0.008, 0.015)), "detent_force_n": gate * float(rng.uniform(0.2, 0.5)),
                   "friction_n": gate * float(rng.uniform(0.08, 0.2)),
-                  "command_force_n": gate * float(rng.uniform(1.4, 1.7))}
+                  "command_force_n": gate * float(rng.uniform(1.5, 1.65))}
         k0 = int(rng.integers(n))
         k1 = k0 + 1 if (k0 + 1 < n and (k0 == 0 or rng.random() < 0.5)) else k0 - 1
         return {"params": params, "state": params["positions"][k0], "action": "set",

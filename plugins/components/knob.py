@@ -15,7 +15,7 @@ MAX_DETENTS_PER_ACTION = 3  # the taxonomy distinguishes turns of 1, 2 and 3 sta
 DEFAULT_DETENT_DEG = 15.0
 DEFAULT_DIAMETER_M = 0.02
 ENGAGED_TOL = 0.15  # of a detent: closer than this to a detent angle means engaged
-TYPICAL_PAD_TORSION = 15.0  # N m/rad, the middle of the simulated grasps (ToolGeometry)
+TYPICAL_PAD_TORSION = 10.0  # N m/rad, the middle of the simulated grasps (ToolGeometry)
 
 # ---- actuation program --------------------------------------------------------------------------------------------
 GRIP_FORCE = 0.4  # Hand-E force fraction (about 85 N)

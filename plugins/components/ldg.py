@@ -120,14 +120,14 @@ class LandingGear(PositionedType):
     sim_nominal_classes = (3,)
 
     def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
-        """A randomised gear lever: 80-120 mm travel UP-DOWN, 20-32 N unlock force (commands stay below the
-        F/T sensor's 50 N range), 10-25 mm pull-out."""
-        unlock = float(rng.uniform(20.0, 32.0))
+        """A randomised gear lever: 80-120 mm travel UP-DOWN, 15-22 N unlock force (commands up to 36 N: a
+        stiff pull overshoots ~1.4x, and the F/T sensor is rated 50 N), 10-25 mm pull-out."""
+        unlock = float(rng.uniform(15.0, 22.0))
         travel = float(rng.uniform(0.08, 0.12))
         params = {"positions": ["UP", "DOWN"], "offsets_m": [0.0, travel], "unlock_force_n": unlock,
                   "pull_out_m": float(rng.uniform(0.010, 0.025)),
                   "spring_force_n": unlock * float(rng.uniform(0.2, 0.45)),
-                  "command_force_n": unlock * float(rng.uniform(1.35, 1.5))}
+                  "command_force_n": unlock * float(rng.uniform(1.5, 1.65))}
         k0 = int(rng.integers(2))
         return {"params": params, "state": params["positions"][k0], "action": "set",
                 "args": {"position": params["positions"][1 - k0]},

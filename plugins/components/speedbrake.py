@@ -117,14 +117,14 @@ class SpeedBrake(PositionedType):
     sim_nominal_classes = (3,)
 
     def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
-        """A randomised speed brake: RET / 1/2 / FULL 30-50 mm apart, 10-25 N unlock force, 5-12 mm lift."""
-        unlock = float(rng.uniform(10.0, 25.0))
+        """A randomised speed brake: RET / 1/2 / FULL 30-50 mm apart, 10-21 N unlock force (commands up to 35 N), 5-12 mm lift."""
+        unlock = float(rng.uniform(10.0, 21.0))
         spacing = float(rng.uniform(0.030, 0.050))
         params = {"positions": ["RET", "1/2", "FULL"], "offsets_m": [0.0, spacing, 2 * spacing],
                   "unlock_force_n": unlock, "lift_m": float(rng.uniform(0.005, 0.012)),
                   "detent_force_n": unlock * float(rng.uniform(0.3, 0.6)),
                   "friction_n": unlock * float(rng.uniform(0.1, 0.25)),
-                  "command_force_n": unlock * float(rng.uniform(1.4, 1.8))}
+                  "command_force_n": unlock * float(rng.uniform(1.5, 1.65))}
         if fault == "overshoot":
             k0 = int(rng.choice([0, 2]))
             k1 = 1

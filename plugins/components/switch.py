@@ -180,7 +180,7 @@ class Switch(PositionedType):
             choices = [k for k in (k0 - 1, k0 + 1) if 0 <= k < n]
             k1 = int(rng.choice(choices))
         return {"params": params, "state": names[k0], "action": "toggle", "args": {"to": names[k1]},
-                "max_force_n": min(45.0, 2.5 * command + 5.0)}
+                "max_force_n": 50.0}
 
 
 class SwitchMechanism(Mechanism):

@@ -92,7 +92,7 @@ class Arm:
         if self._jinv_age >= JINV_REFRESH:
             self._refresh_jinv()
         self._jinv_age += 1
-        self._integrate(self._jinv @ np.array(tw), dt)
+        self._integrate(self._jinv.dot(tw), dt)
         self._servo_prev = None
 
     def step_servo(self, q_target: np.ndarray, lookahead: float, gain: float, dt: float) -> None:

@@ -138,7 +138,7 @@ def real_presses(folder: str | Path) -> dict[str, dict[str, float]]:
 # key (6 N, latching, as in the demo cockpit).
 SIM_PRESSES = {
     "BUTTON/ATC_5__Butt_2N_800_n10.csv": (
-        {"travel_m": 0.002, "snap_at_m": 0.0004, "preload_fraction": 0.75, "actuation_force_n": 2.8,
+        {"travel_m": 0.002, "snap_at_m": 0.0008, "preload_fraction": 0.8, "actuation_force_n": 2.8,
          "snap_drop": 0.5, "latching": False, "cap_size_m": 0.012, "command_force_n": 2.0}, 0.7),
     "BUTTON/AUTOBRAKE__Butt_10N_1000_n82.csv": (
         {"travel_m": 0.004, "snap_at_m": 0.0025, "actuation_force_n": 6.0, "snap_drop": 0.35, "latching": True,
@@ -189,7 +189,7 @@ def simulate_press(params: dict, hold_s: float, seed: int) -> tuple[Recording, f
     return rec, float(params["command_force_n"])
 
 
-def sim_presses(seeds=range(6)) -> dict[str, dict[str, float]]:
+def sim_presses(seeds=range(10)) -> dict[str, dict[str, float]]:
     out = {}
     for name, (params, hold) in SIM_PRESSES.items():
         stats = []

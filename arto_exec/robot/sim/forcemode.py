@@ -35,7 +35,7 @@ HOLD_GAIN = 20.0  # 1/s: correction of drift on the non-compliant translational 
 CONTROL_DELAY_CYCLES = (3, 6)  # transport delay of the wrench into the controller, 6-12 ms (assumption)
 ESTIMATE_LAG_S = (0.15, 0.3)  # slow low-pass of the controller's wrench estimate (fitted to the overshoots above)
 ESTIMATE_FAST_S = 0.015  # ... and its fast part: the real TCP slows within ~50 ms of touching (ATC_5 2N, 0.92 s)
-ESTIMATE_FAST_SHARE = (0.4, 0.6)  # share of the fast part
+ESTIMATE_FAST_SHARE = (0.5, 0.65)  # share of the fast part
 START_LATENCY_S = (0.0, 0.16)  # force mode starts moving after this (ATC_5: 0.16 s, AUTOBRAKE: none)
 
 

@@ -30,8 +30,9 @@ class ToolGeometry:
 
     finger_radius_m: float = 0.005
     # rubber pads (shear modulus ~1 MPa, ~2 cm^2, ~2 mm thick: ~1e5 N/m each) in series with the printed fingertips
-    pad_stiffness_n_m: float = 3e4  # translational stiffness of the grasp (both pads)
-    pad_torsion_nm_rad: float = 15.0  # torsional stiffness about the tool axis on a ~25 mm knob
+    # and the arm's own joint compliance: ~1e4 N/m at the TCP
+    pad_stiffness_n_m: float = 1.2e4  # translational stiffness of the grasp (both pads)
+    pad_torsion_nm_rad: float = 10.0  # torsional stiffness about the tool axis on a ~25 mm knob
     pad_friction: float = 0.9  # rubber on plastic/metal
     # across the fingers an off-centre part is pressed by one pad first: the printed fingertips bend (real knob
     # clamps show 2-3 N, KNOB/ECAM__KNOB_CLAMPthenZERO_REAL_OPEN163_-2N_800_n127.csv)

@@ -26,7 +26,7 @@ GRIPPER_MOVE_TIMEOUT_S = 3.0
 
 # Domain randomisation of the robot (each SimRobot draws its own; see docs/simulator.md)
 NOISE_SCALE_RANGE = (0.8, 1.25)  # on the fitted F/T noise level
-ESTIMATE_GAIN_RANGE = (1.15, 1.42)  # force-mode wrench estimate vs the reported one (real presses: 1.28)
+ESTIMATE_GAIN_RANGE = (1.18, 1.38)  # force-mode wrench estimate vs the reported one (real presses: 1.28, 1.29)
 ESTIMATE_OFFSET_STD_N = 0.15  # the controller's force view is offset too (sensor accuracy ~4 N, zeroed)
 
 
