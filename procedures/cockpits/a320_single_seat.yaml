@@ -124,7 +124,7 @@ components:
     name: ATC key 1
     type: button
     panel: pedestal
-    position: [-0.430, 0.140, -0.114]
+    position: [-0.420, 0.140, -0.114]
     normal: [0, 0, 1]
     x_axis: [0, 1, 0]
     body: {size: [0.012, 0.012, 0.006], offset: [0, 0, -0.003]}
@@ -146,7 +146,7 @@ components:
     name: ATC CLR key
     type: button
     panel: pedestal
-    position: [-0.470, 0.140, -0.114]
+    position: [-0.480, 0.140, -0.114]
     normal: [0, 0, 1]
     x_axis: [0, 1, 0]
     body: {size: [0.012, 0.012, 0.006], offset: [0, 0, -0.003]}
