@@ -98,11 +98,22 @@ class ComponentType:
         """The state the component is in after a successful action."""
         return state
 
+    # Classes after which the control is known to be where it started (e.g. "not pressed", "not unlocked"), and
+    # classes in which the commanded target was reached although the action failed (e.g. "released abruptly").
+    unchanged_classes: frozenset[int] = frozenset({0})
+    reached_classes: frozenset[int] = frozenset()
+
     def state_after(self, component: "Component", action: str, args: dict, state: Any, class_index: int) -> Any:
-        """The state the component is believed to be in after an action classified as ``class_index``."""
-        if class_index == self.success_class(component, action, args, state):
+        """The state the component is believed to be in after an action classified as ``class_index``.
+
+        ``None`` means unknown (a lever left between gates, a knob overturned between detents): the sequencer then
+        skips later steps on the component rather than plan an approach to a control that may not be there.
+        """
+        if class_index == self.success_class(component, action, args, state) or class_index in self.reached_classes:
             return self.next_state(component, action, args, state)
-        return state
+        if class_index in self.unchanged_classes:
+            return state
+        return None
 
     def cause(self, class_index: int, component: "Component", action: str, args: dict) -> str:
         """The failure cause in words, for the report."""

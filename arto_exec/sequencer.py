@@ -99,6 +99,8 @@ class Sequencer:
                 elif step.component in self.unknown_since:
                     res = self._skipped(step, f"state of {step.component} unknown after step "
                                               f"{self.unknown_since[step.component]}")
+                elif (why := self._precondition_problem(step)) is not None:
+                    res = self._skipped(step, why)
                 else:
                     try:
                         res = self._run_step(step, info, log)
@@ -213,6 +215,17 @@ class Sequencer:
             res.cause = f"no safe motion: {exc.reason}"
             res.timings = timings
             return res
+        except Exception as exc:  # a bug in a program or backend: stop, keep what was recorded, report it
+            _stop(self.robot)
+            log.write("software_fault", step_id=step.id, attempt=attempt, error=repr(exc),
+                      traceback=traceback.format_exc())
+            if res.recording is None and len(recorder):
+                self._persist(step, comp, ct, state, attempt, recorder, ctx, res, log, fault,
+                              error=f"software fault: {exc!r}")
+            res.outcome = Outcome.ERROR
+            res.cause = f"software fault in the {ct.name} program or robot backend: {exc!r}; robot stopped"
+            res.timings = timings
+            return res
         except KeyboardInterrupt:
             _stop(self.robot)
             self.interrupted = True
@@ -305,6 +318,17 @@ class Sequencer:
                 res.cause = ct.cause(v.class_index, comp, step.action, step.args)
 
     # ---- state bookkeeping ------------------------------------------------------------------------------------
+    def _precondition_problem(self, step: Step) -> str | None:
+        """The step's checks against the state the component is now believed in (an earlier step may have failed,
+        so the procedure's assumed state no longer holds: e.g. toggling to ON a switch that stayed ON)."""
+        if step.expect != "success":
+            return None
+        comp = self.procedure.cockpit.components[step.component]
+        problems = self.types[comp.type].check_step(comp, step.action, step.args, self.states[comp.id])
+        if not problems:
+            return None
+        return f"precondition not met in the current state ({self.states[comp.id]}): {problems[0][1]}"
+
     def _expected_class(self, step: Step, comp: Component, ct: ComponentType, state: Any) -> int:
         if isinstance(step.expect, int):
             return step.expect

@@ -49,7 +49,7 @@ def test_nominal_procedure_passes_every_step(procedure, tmp_path):
 FAULTS = {
     "a320_gear_and_flaps": {"ldg_up": "weak_pull", "flap_2": "gate_stuck", "sb_full": "short_travel"},
     "a320_fcu_autobrake": {"hdg_left_2": "stiff_detent", "ab_med": "stuck"},
-    "a320_pedestal_atc": {"key_2": "misaligned_bezel", "alt_rptg_off": "stuck"},
+    "a320_pedestal_atc": {"key_2": "insufficient_force", "mode_on": "stiff_detent", "alt_rptg_off": "stuck"},
 }
 
 
@@ -65,10 +65,14 @@ def test_injected_faults_fail_exactly_those_steps(procedure, tmp_path):
         else:
             assert outcome in ("PASS", "SKIPPED"), (step, outcome)
     skipped = [s for s, o in got.items() if o == "SKIPPED"]
-    # a step is only skipped when its own component's state became unknown after an earlier faulted step
+    # a step is only skipped when an earlier faulted step on its own component left it in a state the step cannot
+    # start from (unknown, or already where the step would put it)
     steps = {s["id"]: s for s in record["steps"]}
+    faulted_components = {steps[f]["component"] for f in faults}
     for s in skipped:
-        assert "unknown after step" in (steps[s].get("cause") or ""), steps[s]
+        cause = steps[s].get("cause") or ""
+        assert "unknown after step" in cause or "precondition not met" in cause, steps[s]
+        assert steps[s]["component"] in faulted_components
     for step in faults:
         if got[step] == "FAIL":
             assert steps[step]["cause"], steps[step]

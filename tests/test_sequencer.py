@@ -47,7 +47,9 @@ class Rocker(ComponentType):
 
     def actuate(self, ctx):
         force = self.commanded_load(ctx.component, ctx.action, ctx.args)[0]
-        for _ in range(200):
+        for k in range(200):
+            if force == 13 and k == 50:
+                raise ZeroDivisionError("bug in the rocker program")
             ctx.force_mode([0, 0, 1, 0, 0, 0], [0, 0, -force, 0, 0, 0], [0.1, 0.1, 0.02, 0.2, 0.2, 0.2])
             ctx.cycle()
         ctx.notes["pushed_cycles"] = 200
@@ -281,3 +283,40 @@ def test_step_results_are_json_in_the_log(rocker_plugin, tmp_path):
     steps = [e["result"] for e in read_runlog(out.work_dir / "runlog.jsonl") if e["event"] == "step_finished"]
     assert [s["outcome"] for s in steps] == ["PASS", "PASS", "FAIL"]
     json.dumps(steps)
+
+
+def test_program_bug_is_an_error_with_robot_stopped_and_recording_kept(rocker_plugin, tmp_path):
+    steps = """
+    - {id: s1, action: rock, component: R1, args: {force_n: 13}}
+    - {id: s2, action: rock, component: R2}
+    """
+    out, robot, res = run(tmp_path, steps)
+    assert out.exit_code == 3
+    assert res["s1"].outcome is Outcome.ERROR and "software fault" in res["s1"].cause
+    assert "bug in the rocker program" in res["s1"].cause
+    assert res["s2"].outcome is Outcome.SKIPPED
+    assert ("stop",) in robot.calls and robot.motion_after_stop() == []
+    assert len(Recording.load(out.work_dir / res["s1"].recording)) == 50
+    faults = [e for e in read_runlog(out.work_dir / "runlog.jsonl") if e["event"] == "software_fault"]
+    assert faults and "ZeroDivisionError" in faults[0]["traceback"]
+
+
+def test_step_whose_precondition_no_longer_holds_is_skipped(tmp_path):
+    """After a failed toggle the switch is still where it was: the next step's premise is false, so it is skipped
+    instead of commanding a motion planned for another state."""
+    from repo_paths import COCKPIT
+
+    plugins = Plugins()
+    plugins.register(ValidatorPlugin(ScriptedValidator({"sw_off": [0]})), "scripted_validator")
+    (tmp_path / "p.yaml").write_text(
+        f"schema_version: 1\nid: sw\ntitle: t\ncockpit: {COCKPIT}\nsteps:\n"
+        "  - {id: sw_off, action: toggle, component: ANTI_SKID, args: {to: 'OFF'}}\n"
+        "  - {id: sw_on, action: toggle, component: ANTI_SKID, args: {to: 'ON'}}\n")
+    proc = load_procedure(tmp_path / "p.yaml", plugins.component_types)
+
+    seq = Sequencer(procedure=proc, robot=ScriptedRobot(q0=proc.cockpit.home_q), plugins=plugins,
+                    planner=HoldPlanner(), work_dir=tmp_path / "run")
+    out = seq.run()
+    res = {r.step_id: r for r in out.results}
+    assert res["sw_off"].outcome is Outcome.FAIL
+    assert res["sw_on"].outcome is Outcome.SKIPPED and "already at ON" in res["on"].cause

@@ -297,6 +297,42 @@ class LeverMechanism(Mechanism):
                 **({"force_cap_n": self.conditions["force_cap_n"]} if "force_cap_n" in self.conditions else {})}
 
 
+class GatedLever:
+    """What the three gated-lever types share (mixed into their ``PositionedType``): the program, the mechanism
+    and the sizing helpers. A type sets ``LATERAL_SPEED``, ``LATERAL_MARGIN_N`` and implements ``lever_params``
+    (unlock_force, lift, friction, detent, spring) and ``lever_label``."""
+
+    LATERAL_SPEED = 0.02  # m/s
+    LATERAL_MARGIN_N = 5.0  # pushed this much harder than the lever resists (sets the travel speed)
+
+    def lever_params(self, component: Any) -> dict[str, float]:
+        raise NotImplementedError
+
+    def command_force(self, component: Any, args: dict) -> float:
+        return self.commanded_load(component, None, args)[0]
+
+    def target_index(self, component: Any, args: dict, start: int) -> int:
+        """Index of the commanded position; without one, the next position (the way a fault is sized)."""
+        target = args.get(self.target_key) if args else None
+        if target is not None and str(target) in self.positions(component):
+            return self.index_of(component, target)
+        return start + 1 if start + 1 < len(self.positions(component)) else start - 1
+
+    def lateral_force(self, component: Any) -> float:
+        p = self.lever_params(component)
+        return 1.8 * (p["friction"] + p["detent"]) + p["spring"] + self.LATERAL_MARGIN_N
+
+    def actuate(self, ctx: Any) -> None:
+        comp = ctx.component
+        actuate_lever(ctx, force=self.command_force(comp, ctx.args), lift=self.lever_params(comp)["lift"],
+                      lateral_force=self.lateral_force(comp), lateral_speed=self.LATERAL_SPEED)
+
+    def mechanism(self, component: Any, rng: Any, fault: str | None) -> LeverMechanism:
+        p = self.lever_params(component)
+        return LeverMechanism(self, component, rng, fault, unlock_force=p["unlock_force"], lift=p["lift"],
+                              friction=p["friction"], detent=p["detent"], spring=p["spring"])
+
+
 def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, lateral_speed: float) -> None:
     """Pull out/up until clear of the gate, move to the target offset, lower gently into the gate, release."""
     comp = ctx.component

@@ -7,10 +7,10 @@ from typing import Any
 from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
 from arto_exec.plugins import hookimpl
 
-from ._lever import LeverMechanism, actuate_lever
+from ._lever import GatedLever
 
 
-class Flap(PositionedType):
+class Flap(GatedLever, PositionedType):
     name = "flap"
     description = "FLAP lever: pull-up gate unlock, detents at 0/1/2/3/FULL, locks only when released in a gate"
     classes = {0: "not pulled enough / not unlocked", 1: "not moved far enough laterally (returned or between gates)",
@@ -79,35 +79,14 @@ class Flap(PositionedType):
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
 
-    def command_force(self, component, args) -> float:
-        return self.commanded_load(component, None, args)[0]
 
-    def target_index(self, component, args, start: int) -> int:
-        """Index of the commanded position; without one, the next position (the way a fault is sized)."""
-        target = args.get(self.target_key) if args else None
-        if target is not None and str(target) in self.positions(component):
-            return self.index_of(component, target)
-        return start + 1 if start + 1 < len(self.positions(component)) else start - 1
+    LATERAL_SPEED = 0.012  # m/s, as in FLAP/0_1__FLAP_1400_n0.csv (the TCP moves 12 mm/s along x)
 
-    def lateral(self, component) -> tuple[float, float]:
+    def lever_params(self, component) -> dict:
         p = component.params
         gate = float(p["gate_force_n"])
-        resist = float(p.get("friction_n", 0.15 * gate)) + float(p.get("detent_force_n", 0.3 * gate))
-        return 1.8 * resist + 5.0, LATERAL_SPEED
-
-    def actuate(self, ctx) -> None:
-        comp = ctx.component
-        force = self.command_force(comp, ctx.args)
-        lateral_force, speed = self.lateral(comp)
-        actuate_lever(ctx, force=force, lift=float(comp.params["lift_m"]), lateral_force=lateral_force,
-                      lateral_speed=speed)
-
-    def mechanism(self, component, rng, fault):
-        p = component.params
-        gate = float(p["gate_force_n"])
-        return LeverMechanism(self, component, rng, fault, unlock_force=gate, lift=float(p["lift_m"]),
-                              friction=float(p.get("friction_n", 0.15 * gate)),
-                              detent=float(p.get("detent_force_n", 0.3 * gate)))
+        return {"unlock_force": gate, "lift": float(p["lift_m"]), "friction": float(p.get("friction_n", 0.15 * gate)),
+                "detent": float(p.get("detent_force_n", 0.3 * gate)), "spring": 0.0}
 
     @staticmethod
     def lever_label(mech, start: int, target: int) -> int:
@@ -133,9 +112,6 @@ class Flap(PositionedType):
         k1 = k0 + 1 if (k0 + 1 < n and (k0 == 0 or rng.random() < 0.5)) else k0 - 1
         return {"params": params, "state": params["positions"][k0], "action": "set",
                 "args": {"position": params["positions"][k1]}, "max_force_n": 50.0}
-
-
-LATERAL_SPEED = 0.012  # m/s, as in FLAP/0_1__FLAP_1400_n0.csv (the TCP moves 12 mm/s along x)
 
 
 @hookimpl

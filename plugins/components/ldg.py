@@ -7,10 +7,10 @@ from typing import Any
 from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
 from arto_exec.plugins import hookimpl
 
-from ._lever import ABRUPT_SPEED, LeverMechanism, actuate_lever
+from ._lever import ABRUPT_SPEED, GatedLever
 
 
-class LandingGear(PositionedType):
+class LandingGear(GatedLever, PositionedType):
     name = "ldg"
     description = "LDG lever: pull-out to unlock, long travel against a spring, locks at UP/DOWN"
     classes = {0: "not pulled enough / not unlocked", 1: "not moved far enough", 2: "correct but released abruptly",
@@ -84,29 +84,15 @@ class LandingGear(PositionedType):
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
 
-    def command_force(self, component, args) -> float:
-        return self.commanded_load(component, None, args)[0]
 
-    def target_index(self, component, args, start: int) -> int:
-        """Index of the commanded position; without one, the next position (the way a fault is sized)."""
-        target = args.get(self.target_key) if args else None
-        if target is not None and str(target) in self.positions(component):
-            return self.index_of(component, target)
-        return start + 1 if start + 1 < len(self.positions(component)) else start - 1
+    LATERAL_SPEED = 0.03  # m/s: the gear lever's long travel in ~3 s, towards the real 2500-3000 sample recordings
+    LATERAL_MARGIN_N = 30.0  # a long travel at speed against its spring
 
-    def actuate(self, ctx) -> None:
-        comp = ctx.component
-        p = comp.params
-        unlock = float(p["unlock_force_n"])
-        spring = float(p.get("spring_force_n", 0.3 * unlock))
-        actuate_lever(ctx, force=self.command_force(comp, ctx.args), lift=float(p["pull_out_m"]),
-                      lateral_force=spring + 0.1 * unlock + 30.0, lateral_speed=LATERAL_SPEED)
-
-    def mechanism(self, component, rng, fault):
+    def lever_params(self, component) -> dict:
         p = component.params
         unlock = float(p["unlock_force_n"])
-        return LeverMechanism(self, component, rng, fault, unlock_force=unlock, lift=float(p["pull_out_m"]),
-                              friction=0.1 * unlock, detent=0.0, spring=float(p.get("spring_force_n", 0.3 * unlock)))
+        return {"unlock_force": unlock, "lift": float(p["pull_out_m"]), "friction": 0.1 * unlock, "detent": 0.0,
+                "spring": float(p.get("spring_force_n", 0.3 * unlock))}
 
     @staticmethod
     def lever_label(mech, start: int, target: int) -> int:
@@ -133,8 +119,6 @@ class LandingGear(PositionedType):
                 "args": {"position": params["positions"][1 - k0]},
                 "max_force_n": 50.0}
 
-
-LATERAL_SPEED = 0.03  # m/s: the gear lever's long travel in ~3 s, towards the real 2500-3000 sample recordings
 
 
 @hookimpl

@@ -7,10 +7,10 @@ from typing import Any
 from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
 from arto_exec.plugins import hookimpl
 
-from ._lever import LeverMechanism, actuate_lever
+from ._lever import GatedLever
 
 
-class SpeedBrake(PositionedType):
+class SpeedBrake(GatedLever, PositionedType):
     name = "speedbrake"
     description = "speed-brake lever: pull to unlock/arm, RET / 1/2 / FULL, a middle state that can be skipped"
     classes = {0: "not unlocked / wrong direction / not clamped", 1: "not moved far enough",
@@ -73,30 +73,14 @@ class SpeedBrake(PositionedType):
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
 
-    def command_force(self, component, args) -> float:
-        return self.commanded_load(component, None, args)[0]
 
-    def target_index(self, component, args, start: int) -> int:
-        """Index of the commanded position; without one, the next position (the way a fault is sized)."""
-        target = args.get(self.target_key) if args else None
-        if target is not None and str(target) in self.positions(component):
-            return self.index_of(component, target)
-        return start + 1 if start + 1 < len(self.positions(component)) else start - 1
+    LATERAL_SPEED = 0.02  # m/s (SPEED/12_F__FLAP_1500_n0.csv moves 13 mm/s; a little faster keeps ~1500-1800 samples)
 
-    def actuate(self, ctx) -> None:
-        comp = ctx.component
-        p = comp.params
-        unlock = float(p["unlock_force_n"])
-        resist = float(p.get("friction_n", 0.15 * unlock)) + float(p.get("detent_force_n", 0.4 * unlock))
-        actuate_lever(ctx, force=self.command_force(comp, ctx.args), lift=float(p["lift_m"]),
-                      lateral_force=1.8 * resist + 5.0, lateral_speed=LATERAL_SPEED)
-
-    def mechanism(self, component, rng, fault):
+    def lever_params(self, component) -> dict:
         p = component.params
         unlock = float(p["unlock_force_n"])
-        return LeverMechanism(self, component, rng, fault, unlock_force=unlock, lift=float(p["lift_m"]),
-                              friction=float(p.get("friction_n", 0.15 * unlock)),
-                              detent=float(p.get("detent_force_n", 0.4 * unlock)))
+        return {"unlock_force": unlock, "lift": float(p["lift_m"]), "friction": float(p.get("friction_n", 0.15 * unlock)),
+                "detent": float(p.get("detent_force_n", 0.4 * unlock)), "spring": 0.0}
 
     @staticmethod
     def lever_label(mech, start: int, target: int) -> int:
@@ -135,8 +119,6 @@ class SpeedBrake(PositionedType):
                 "args": {"position": params["positions"][k1]},
                 "max_force_n": 50.0}
 
-
-LATERAL_SPEED = 0.02  # m/s (SPEED/12_F__FLAP_1500_n0.csv moves 13 mm/s; a little faster keeps ~1500-1800 samples)
 
 
 @hookimpl
