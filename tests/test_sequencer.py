@@ -319,4 +319,4 @@ def test_step_whose_precondition_no_longer_holds_is_skipped(tmp_path):
     out = seq.run()
     res = {r.step_id: r for r in out.results}
     assert res["sw_off"].outcome is Outcome.FAIL
-    assert res["sw_on"].outcome is Outcome.SKIPPED and "already at ON" in res["on"].cause
+    assert res["sw_on"].outcome is Outcome.SKIPPED and "already at ON" in res["sw_on"].cause

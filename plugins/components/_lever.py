@@ -299,14 +299,23 @@ class LeverMechanism(Mechanism):
 
 class GatedLever:
     """What the three gated-lever types share (mixed into their ``PositionedType``): the program, the mechanism
-    and the sizing helpers. A type sets ``LATERAL_SPEED``, ``LATERAL_MARGIN_N`` and implements ``lever_params``
-    (unlock_force, lift, friction, detent, spring) and ``lever_label``."""
+    and the sizing helpers. A type sets the class figures below and ``lever_label`` (``lever_params`` reads them
+    from its params) and ``lever_label``."""
 
     LATERAL_SPEED = 0.02  # m/s
     LATERAL_MARGIN_N = 5.0  # pushed this much harder than the lever resists (sets the travel speed)
+    UNLOCK_KEY = "unlock_force_n"  # params key of the force that clears the gate
+    LIFT_KEY = "lift_m"  # params key of the travel that clears it
+    FRICTION_SHARE = 0.15  # default friction_n, of the unlock force
+    DETENT_SHARE = 0.3  # default detent_force_n, of the unlock force
 
     def lever_params(self, component: Any) -> dict[str, float]:
-        raise NotImplementedError
+        p = component.params
+        unlock = float(p[self.UNLOCK_KEY])
+        return {"unlock_force": unlock, "lift": float(p[self.LIFT_KEY]),
+                "friction": float(p.get("friction_n", self.FRICTION_SHARE * unlock)),
+                "detent": float(p.get("detent_force_n", self.DETENT_SHARE * unlock)),
+                "spring": float(p.get("spring_force_n", 0.0))}
 
     def command_force(self, component: Any, args: dict) -> float:
         return self.commanded_load(component, None, args)[0]

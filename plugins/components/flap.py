@@ -79,14 +79,8 @@ class Flap(GatedLever, PositionedType):
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
 
-
     LATERAL_SPEED = 0.012  # m/s, as in FLAP/0_1__FLAP_1400_n0.csv (the TCP moves 12 mm/s along x)
-
-    def lever_params(self, component) -> dict:
-        p = component.params
-        gate = float(p["gate_force_n"])
-        return {"unlock_force": gate, "lift": float(p["lift_m"]), "friction": float(p.get("friction_n", 0.15 * gate)),
-                "detent": float(p.get("detent_force_n", 0.3 * gate)), "spring": 0.0}
+    UNLOCK_KEY = "gate_force_n"
 
     @staticmethod
     def lever_label(mech, start: int, target: int) -> int:
@@ -99,7 +93,8 @@ class Flap(GatedLever, PositionedType):
 
     def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
         """A randomised FLAP lever: 3-5 gates 20-30 mm apart, 12-21 N gate force (commands up to 35 N: a stiff
-        pull overshoots ~1.4x, and the F/T sensor is rated 50 N), 8-15 mm lift (no public figures: around the demo cockpit's estimates)."""
+        pull overshoots ~1.4x, and the F/T sensor is rated 50 N), 8-15 mm lift (no public figures: around the demo
+        cockpit's estimates)."""
         n = int(rng.integers(3, 6))
         spacing = float(rng.uniform(0.020, 0.030))
         gate = float(rng.uniform(12.0, 21.0))

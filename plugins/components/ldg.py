@@ -87,12 +87,14 @@ class LandingGear(GatedLever, PositionedType):
 
     LATERAL_SPEED = 0.03  # m/s: the gear lever's long travel in ~3 s, towards the real 2500-3000 sample recordings
     LATERAL_MARGIN_N = 30.0  # a long travel at speed against its spring
+    LIFT_KEY = "pull_out_m"
+    FRICTION_SHARE = 0.1
+    DETENT_SHARE = 0.0  # no detents between UP and DOWN: a spring back to the lock it left
 
     def lever_params(self, component) -> dict:
-        p = component.params
-        unlock = float(p["unlock_force_n"])
-        return {"unlock_force": unlock, "lift": float(p["pull_out_m"]), "friction": 0.1 * unlock, "detent": 0.0,
-                "spring": float(p.get("spring_force_n", 0.3 * unlock))}
+        p = super().lever_params(component)
+        p["spring"] = float(component.params.get("spring_force_n", 0.3 * p["unlock_force"]))
+        return p
 
     @staticmethod
     def lever_label(mech, start: int, target: int) -> int:

@@ -73,14 +73,8 @@ class SpeedBrake(GatedLever, PositionedType):
     def approach(self, component, action, args):
         return ApproachSpec(approach_distance=0.06, standoff=0.0, grasp=True)
 
-
     LATERAL_SPEED = 0.02  # m/s (SPEED/12_F__FLAP_1500_n0.csv moves 13 mm/s; a little faster keeps ~1500-1800 samples)
-
-    def lever_params(self, component) -> dict:
-        p = component.params
-        unlock = float(p["unlock_force_n"])
-        return {"unlock_force": unlock, "lift": float(p["lift_m"]), "friction": float(p.get("friction_n", 0.15 * unlock)),
-                "detent": float(p.get("detent_force_n", 0.4 * unlock)), "spring": 0.0}
+    DETENT_SHARE = 0.4
 
     @staticmethod
     def lever_label(mech, start: int, target: int) -> int:
@@ -101,7 +95,8 @@ class SpeedBrake(GatedLever, PositionedType):
     sim_nominal_classes = (3,)
 
     def sim_scenario(self, rng, fault=None, target_class=None) -> dict:
-        """A randomised speed brake: RET / 1/2 / FULL 30-50 mm apart, 10-21 N unlock force (commands up to 35 N), 5-12 mm lift."""
+        """A randomised speed brake: RET / 1/2 / FULL 30-50 mm apart, 10-21 N unlock force (commands up to 35 N),
+        5-12 mm lift."""
         unlock = float(rng.uniform(10.0, 21.0))
         spacing = float(rng.uniform(0.030, 0.050))
         params = {"positions": ["RET", "1/2", "FULL"], "offsets_m": [0.0, spacing, 2 * spacing],
@@ -116,8 +111,7 @@ class SpeedBrake(GatedLever, PositionedType):
             k0 = int(rng.integers(3))
             k1 = int(rng.choice([k for k in range(3) if k != k0]))
         return {"params": params, "state": params["positions"][k0], "action": "set",
-                "args": {"position": params["positions"][k1]},
-                "max_force_n": 50.0}
+                "args": {"position": params["positions"][k1]}, "max_force_n": 50.0}
 
 
 
