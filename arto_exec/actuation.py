@@ -37,11 +37,15 @@ class ActuationContext:
     last: RobotState | None = None
     notes: dict[str, Any] = field(default_factory=dict)  # program facts for the metadata (e.g. peak force)
     _t0: Any = None
+    _frame: Any = None
 
     @property
     def task_frame(self) -> np.ndarray:
-        """The component frame at its current contact point, as a UR pose (for ``force_mode``)."""
-        return pose_from_frame(self.component.contact_point(self.state), self.component.rotation)
+        """The component frame at its contact point in the state before the action, as a UR pose (for
+        ``force_mode``); computed once per action (the conversion is too slow for every cycle)."""
+        if self._frame is None:
+            self._frame = pose_from_frame(self.component.contact_point(self.state), self.component.rotation)
+        return self._frame
 
     def cycle(self) -> RobotState:
         """End this 2 ms period (the command of this cycle is already sent), read, record, supervise."""
@@ -53,9 +57,9 @@ class ActuationContext:
         t0 = self._t0 if self._t0 is not None else self.robot.init_period()
         self.robot.wait_period(t0)
         s = self.robot.state()
-        self._t0 = self.robot.init_period()
-        self.recorder.add(s.t, s.tcp_pose, s.tcp_force, s.q)
+        self.recorder.add(s.t, s.tcp_pose, s.tcp_force, s.q)  # first: a faulty sample is evidence too
         self.last = s
+        self._t0 = self.robot.init_period()
         self.supervisor.check(s)
         return s
 

@@ -182,7 +182,8 @@ class Sequencer:
             timings["approach_robot_s"] = tracking["robot_time_s"] + entry["robot_time_s"]
             self.robot.zero_ft_sensor()
             if fault and hasattr(self.robot, "set_fault"):
-                self.robot.set_fault(comp.id, fault)
+                # faults that depend on the target (a knob overturn, a lever obstruction) are sized from it
+                self.robot.set_fault(comp.id, fault, action=step.action, args=step.args, state=state)
             if hasattr(self.robot, "reset_timing"):
                 self.robot.reset_timing()  # loop statistics per recording, not since connect
             ctx = ActuationContext(robot=self.robot, component=comp, ctype=ct, action=step.action, args=step.args,

@@ -4,7 +4,7 @@
   .venv/bin/python benchmarks/simulator.py --count 200 --types button knob
 
 Figures: ``realtime_factor`` = recorded robot time / wall time of one action on one core (goal >= 100), with the
-datagen supervisor (``LeanSupervisor``) and with the stock ``Supervisor``; ``physics_us_per_cycle`` = one
+safety supervisor checking every cycle as in a run; ``physics_us_per_cycle`` = one
 ``wait_period`` + ``state`` with nothing recorded; ``generate`` = wall seconds for ``--count`` recordings of the
 first type with ``--workers`` processes (goal: 1000 in < 60 s on the 2-core machine).
 """
@@ -25,28 +25,21 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from arto_exec.plugins import get_plugins  # noqa: E402
 from arto_exec.robot.sim import datagen  # noqa: E402
 from arto_exec.robot.sim.robot import SimRobot  # noqa: E402
-from arto_exec.robot.supervisor import Supervisor  # noqa: E402
 
 
-def action_speed(type_name: str, n: int, stock_supervisor: bool) -> dict:
+def action_speed(type_name: str, n: int) -> dict:
     ct = get_plugins().component_types[type_name]
     samples, wall, robot_time = 0, 0.0, 0.0
-    original = datagen.LeanSupervisor
-    if stock_supervisor:
-        datagen.LeanSupervisor = Supervisor  # the sequencer's supervisor, for comparison
-    try:
-        for i in range(n):
-            rng = np.random.default_rng(1000 + i)
-            fault, intent = datagen.pick_intent(ct, rng, True, i)
-            scene = datagen.make_scene(ct, rng, fault=fault, intent_class=intent)
-            robot = SimRobot([scene.component], scene.q, rng=np.random.default_rng(i), tool=scene.tool)
-            t0 = time.perf_counter()
-            rec = datagen.run_scene(ct, scene, robot)
-            wall += time.perf_counter() - t0
-            samples += len(rec)
-            robot_time += float(rec.t[-1] - rec.t[0]) if len(rec) > 1 else 0.0
-    finally:
-        datagen.LeanSupervisor = original
+    for i in range(n):
+        rng = np.random.default_rng(1000 + i)
+        fault, intent = datagen.pick_intent(ct, rng, True, i)
+        scene = datagen.make_scene(ct, rng, fault=fault, intent_class=intent)
+        robot = SimRobot([scene.component], scene.q, rng=np.random.default_rng(i), tool=scene.tool)
+        t0 = time.perf_counter()
+        rec = datagen.run_scene(ct, scene, robot)
+        wall += time.perf_counter() - t0
+        samples += len(rec)
+        robot_time += float(rec.t[-1] - rec.t[0]) if len(rec) > 1 else 0.0
     return {"actions": n, "samples": samples, "wall_s": round(wall, 3), "us_per_sample": round(wall / samples * 1e6, 1),
             "realtime_factor": round(robot_time / wall, 1)}
 
@@ -73,8 +66,7 @@ def main() -> None:
     args = ap.parse_args()
     out: dict = {"cpu_count": os.cpu_count(), "physics_us_per_cycle": round(physics_speed(), 1), "actions": {}}
     for t in args.types:
-        out["actions"][t] = {"lean_supervisor": action_speed(t, args.actions, False),
-                             "stock_supervisor": action_speed(t, max(2, args.actions // 3), True)}
+        out["actions"][t] = action_speed(t, args.actions)
     if args.count:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()

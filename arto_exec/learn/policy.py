@@ -66,9 +66,10 @@ def choose_thresholds(probs: np.ndarray, labels: np.ndarray, commanded: np.ndarr
     that would abstain on more than ``max_inconclusive`` of them, the smallest meeting ``false_pass_target``.
     """
     q = float(policy["ood_quantile"])
+    margin = float(policy.get("ood_margin", 1.05))
     th: dict[str, Any] = {
-        "ood_feature": float(np.quantile(feat_dist, q)) * 1.05,
-        "ood_input": float(np.quantile(input_dist, q)) * 1.05,
+        "ood_feature": float(np.quantile(feat_dist, q)) * margin,
+        "ood_input": float(np.quantile(input_dist, q)) * margin,
         "confidence": float(policy["confidence_floor"]),
     }
     pred = probs.argmax(axis=1)

@@ -24,7 +24,7 @@ from .metrics import evaluation
 from .model_io import TrainedModel
 from .nets import BranchNet, init_weights
 from .ood import Mahalanobis, input_summary
-from .policy import choose_thresholds, decide, resolve_commanded
+from .policy import UNKNOWN_COMMAND, choose_thresholds, decide, resolve_commanded
 
 
 def _augment_batch(xb: np.ndarray, aug: dict[str, Any], noise: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -47,11 +47,16 @@ def _usable(rec: Recording) -> bool:
 
 def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarray, Xv: np.ndarray,
                 Sv: np.ndarray | None, yv: np.ndarray, train_cfg: dict[str, Any], aug: dict[str, Any] | None,
-                noise: np.ndarray, seed: int, log: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
-    """Adam on class-weighted cross-entropy; keeps the weights of the epoch with the lowest validation loss."""
+                noise: np.ndarray, seed: int, log: Callable[[str], None] = lambda s: None,
+                sample_weight: np.ndarray | None = None) -> dict[str, Any]:
+    """Adam on class-weighted cross-entropy (times ``sample_weight`` per training recording); keeps the weights of
+    the epoch with the lowest validation loss."""
     counts = np.bincount(y, minlength=net.out.out_features).astype(float)
     weights = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / np.count_nonzero(counts), 0.0)
-    loss_fn = nn.CrossEntropyLoss(weight=torch.as_tensor(weights, dtype=torch.float32))
+    cw = torch.as_tensor(weights, dtype=torch.float32)
+    loss_fn = nn.CrossEntropyLoss(weight=cw)
+    per_sample = nn.CrossEntropyLoss(weight=cw, reduction="none")
+    sw = torch.as_tensor(np.ones(len(y)) if sample_weight is None else sample_weight, dtype=torch.float32)
     opt = torch.optim.Adam(net.parameters(), lr=float(train_cfg["lr"]), weight_decay=float(train_cfg["weight_decay"]))
     rng = np.random.default_rng([seed, 1])
     xv, sv = tensors(Xv, Sv)
@@ -68,7 +73,9 @@ def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarr
             xb = X[idx] if S is not None or not aug else _augment_batch(X[idx], aug, noise, rng)
             xt, st = tensors(xb, None if S is None else S[idx])
             opt.zero_grad()
-            loss = loss_fn(net(xt, st), torch.as_tensor(y[idx]))
+            yb = torch.as_tensor(y[idx])
+            w = sw[idx] * cw[yb]  # the weighted mean, as CrossEntropyLoss(weight=...) takes it
+            loss = (per_sample(net(xt, st), yb) * sw[idx]).sum() / w.sum()
             loss.backward()
             opt.step()
             total += float(loss.detach()) * len(idx)
@@ -88,6 +95,16 @@ def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarr
         net.load_state_dict(best_state)
     net.eval()
     return {"epochs_run": len(history), "best_epoch": best_epoch + 1, "best_validation_loss": best}
+
+
+def at_risk_weights(labels: np.ndarray, commanded: np.ndarray, cfg: dict[str, Any]) -> tuple[np.ndarray, int]:
+    """Loss weight per recording: ``training.false_pass_weight`` where a PASS would be wrong (the true class is not
+    the commanded success), 1 elsewhere. A wrong PASS costs more than a wrong FAIL, and the training says so."""
+    w = float(cfg["training"].get("false_pass_weight", 1.0))
+    success = [int(c) for c in cfg["success_classes"]]
+    unknown = commanded == UNKNOWN_COMMAND
+    risk = np.where(unknown, ~np.isin(labels, success), labels != commanded)
+    return np.where(risk, w, 1.0), int(risk.sum())
 
 
 def train(type_name: str, recs: list[Recording], *, plugin_cfg: dict[str, Any] | None, classes: dict[int, str],
@@ -126,7 +143,8 @@ def train(type_name: str, recs: list[Recording], *, plugin_cfg: dict[str, Any] |
             init_weights(net, torch.Generator().manual_seed(seed))
             sub = (lambda a, i: None if a is None else a[i])
             fit = fit_network(net, Xs[tr], sub(S, tr), labels[tr], Xs[va], sub(S, va), labels[va], cfg["training"],
-                              cfg.get("augmentation"), noise.astype(np.float32), seed, log)
+                              cfg.get("augmentation"), noise.astype(np.float32), seed, log,
+                              sample_weight=at_risk_weights(labels[tr], commanded[tr], cfg)[0])
     finally:
         torch.set_num_threads(prev_threads)
     t_fit = time.perf_counter() - t_start - t_prep

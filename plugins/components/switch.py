@@ -329,7 +329,8 @@ class SwitchMechanism(Mechanism):
         elif name == "stiff_spring":
             self._set_torque(float(rng.uniform(2.0, 3.0)) * command)  # above the force-mode overshoot
         elif name == "insufficient_force":
-            self.conditions = {"force_cap_n": float(rng.uniform(0.3, 0.6)) * float(self.component.params["throw_force_n"])}
+            throw = float(self.component.params["throw_force_n"])
+            self.conditions = {"force_cap_n": float(rng.uniform(0.3, 0.6)) * throw}
         else:
             raise ValueError(f"switch has no fault {name!r}; known: {sorted(self.ct.faults)}")
         self.fault = name

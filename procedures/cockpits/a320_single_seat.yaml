@@ -186,7 +186,7 @@ components:
     x_axis: [0, -1, 0]
     body: {size: [0.045, 0.025, 0.030], offset: [0, 0, -0.005]}
     max_force_n: 70
-    params: {positions: ["0", "1", "2", "3", "FULL"], offsets_m: [0.0, 0.025, 0.050, 0.075, 0.100], gate_force_n: 25, lift_m: 0.012, detent_force_n: 12, friction_n: 4, command_force_n: 35}
+    params: {positions: ["0", "1", "2", "3", "FULL"], offsets_m: [0.0, 0.025, 0.050, 0.075, 0.100], gate_force_n: 25, lift_m: 0.012, detent_force_n: 12, friction_n: 4, command_force_n: 38}
     state: "0"
   - id: SPEED_BRAKE
     name: SPEED BRAKE lever
@@ -208,5 +208,5 @@ components:
     x_axis: [0, 0, -1]
     body: {size: [0.040, 0.030, 0.035], offset: [0, 0, 0.0]}
     max_force_n: 90
-    params: {positions: ["UP", "DOWN"], offsets_m: [0.0, 0.100], unlock_force_n: 40, pull_out_m: 0.015, spring_force_n: 15, command_force_n: 52}
+    params: {positions: ["UP", "DOWN"], offsets_m: [0.0, 0.100], unlock_force_n: 30, pull_out_m: 0.015, spring_force_n: 15, command_force_n: 45}
     state: "DOWN"

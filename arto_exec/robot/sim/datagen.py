@@ -26,7 +26,7 @@ from ...errors import RobotFault
 from ...procedure.model import Component
 from ...recording import SAMPLE_RATE_HZ, Recorder, Recording
 from ..supervisor import Limits
-from .lean import LeanSupervisor
+from ..supervisor import Supervisor
 from .mechanism import ToolGeometry
 from .robot import SimRobot
 
@@ -172,7 +172,7 @@ def run_scene(ct: Any, scene: Scene, robot: SimRobot, meta_extra: dict | None = 
     limits = Limits(max_force_n=float(comp.max_force_n), max_torque_nm=float(comp.max_torque_nm),
                     workspace_min=p0 - 0.5, workspace_max=p0 + 0.5)
     ctx = ActuationContext(robot=robot, component=comp, ctype=ct, action=scene.action, args=dict(scene.args),
-                           state=scene.state, approach=spec, supervisor=LeanSupervisor(limits, comp.id),
+                           state=scene.state, approach=spec, supervisor=Supervisor(limits, comp.id),
                            recorder=Recorder(4096))
     ctx.last = robot.state()
     error = None

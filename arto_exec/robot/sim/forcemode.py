@@ -4,8 +4,9 @@ On each compliant axis of the task frame the TCP velocity obeys ``dv/dt = gain *
 and is clipped at the axis' speed limit. ``C`` grows with ``forceModeSetDamping`` (0: the TCP keeps its speed, 1: it
 stops at once), ``gain`` is ``forceModeSetGainScaling``. ``w_est`` is the controller's own view of the wrench the
 tool applies: the F/T reading after a transport delay, scaled, and filtered in two parts: a fast one (the TCP
-slows within tens of ms of touching) and a slow one. The slow part is what makes the loop overshoot and ring: slowly (about 1 Hz) on a soft button spring, at a few Hz on stiff contact (a hard bottom, a
-lever at its stop), as in the paper's Fig. 2a. Non-compliant axes hold the pose they had when they became
+slows within tens of ms of touching) and a slow one. The slow part is what makes the loop overshoot and ring:
+slowly (about 1 Hz) on a soft button spring, at a few Hz on stiff contact (a hard bottom, a lever at its stop), as
+in the paper's Fig. 2a. Non-compliant axes hold the pose they had when they became
 non-compliant. Force mode starts moving after a short start latency.
 
 Calibration (real files in ``../shared/data/arto_real/``), at the default damping 0.005 and gain scaling 1:
