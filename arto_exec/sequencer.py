@@ -267,6 +267,8 @@ class Sequencer:
             meta["fault"] = fault
         if ctx is not None and ctx.notes:
             meta["program"] = ctx.notes
+        if res.planning.get("tracking"):  # how closely the arm followed the planned samples on the way in
+            meta["tracking"] = res.planning["tracking"]
         if hasattr(self.robot, "timing_stats"):
             meta["loop_timing"] = self.robot.timing_stats()
         if hasattr(self.robot, "ground_truth") and error is None:

@@ -20,7 +20,7 @@ PROCS = {p.stem: p for p in sorted((REPO / "procedures").glob("*.yaml"))}
 MODELS = REPO / "models"
 TYPES = ("button", "switch", "knob", "flap", "ldg", "speedbrake")
 
-pytestmark = pytest.mark.skipif(
+needs_models = pytest.mark.skipif(
     not all((MODELS / t / "metadata.json").exists() for t in TYPES),
     reason="the shipped validator models are missing from models/ (see docs/validators.md to reproduce them)",
 )
@@ -38,6 +38,7 @@ def outcomes(record: dict) -> dict[str, str]:
     return {s["id"]: s["outcome"] for s in record["steps"]}
 
 
+@needs_models
 @pytest.mark.parametrize("procedure", sorted(PROCS))
 def test_nominal_procedure_passes_every_step(procedure, tmp_path):
     rc, record = run(procedure, tmp_path)
@@ -53,6 +54,7 @@ FAULTS = {
 }
 
 
+@needs_models
 @pytest.mark.parametrize("procedure", sorted(FAULTS))
 def test_injected_faults_fail_exactly_those_steps(procedure, tmp_path):
     faults = FAULTS[procedure]
@@ -79,6 +81,7 @@ def test_injected_faults_fail_exactly_those_steps(procedure, tmp_path):
     assert verify_archive(tmp_path).ok
 
 
+@needs_models
 def test_protective_stop_mid_procedure(tmp_path):
     rc, record = run("a320_gear_and_flaps", tmp_path, "--fault", "flap_2=protective_stop")
     got = outcomes(record)
@@ -92,4 +95,28 @@ def test_protective_stop_mid_procedure(tmp_path):
     assert "protective stop" in step["cause"]
     assert step.get("recording")  # the partial recording is archived
     assert record["complete"] is True
+    assert verify_archive(tmp_path).ok
+
+
+@pytest.mark.parametrize("fault, message", [
+    ("protective_stop", "protective stop"),
+    ("connection_loss", "connection to the robot lost"),
+    ("ft_saturation", "saturated"),
+    ("nan_samples", "NaN"),
+])
+def test_robot_fault_in_first_step_stops_everything_and_keeps_the_evidence(fault, message, tmp_path):
+    """No model needed: the fault comes before any verdict."""
+    rc, record = run("a320_gear_and_flaps", tmp_path, "--fault", f"ldg_up={fault}")
+    got = outcomes(record)
+    assert rc == 3
+    assert got["ldg_up"] == "ERROR" and set(list(got.values())[1:]) == {"SKIPPED"}
+    step = record["steps"][0]
+    assert message in step["cause"], step["cause"]
+    run_dir = next(p for p in tmp_path.iterdir() if p.is_dir() and not p.name.startswith("."))
+    from arto_exec.recording import Recording
+
+    rec = Recording.load(run_dir / step["recording"]["file"])
+    assert rec.meta["complete"] is False and len(rec) > 50  # the partial recording up to the trip
+    assert rec.meta["tracking"]["approach"]["tracking_error_max_rad"] < 0.1
+    assert record["complete"] is True and (run_dir / "report.html").exists()
     assert verify_archive(tmp_path).ok

@@ -23,6 +23,7 @@ COMMON: dict[str, Any] = {
     "conv2d": [[8, [5, 5], [2, 2]], [16, [3, 3], [2, 2]]],
     "dense": [64, 16],
     "global_pool": "max",  # "max" (the paper's GlobalMaxPooling) | "maxmean"
+    "batch_norm": False,
     "ff_dense": [128, 64, 16],
     "ff_pool": 10,
     "dropout": 0.3,
@@ -103,13 +104,13 @@ def branch_specs(cfg: dict[str, Any]) -> list[BranchSpec]:
     sch = scaleogram_channels(cfg)
     conv = tuple(tuple(l) for l in cfg["conv"])
     conv2d = tuple((l[0], tuple(l[1]), tuple(l[2])) for l in cfg["conv2d"])
-    gp = str(cfg.get("global_pool", "max"))
+    pooling = {"global_pool": str(cfg.get("global_pool", "max")), "batch_norm": bool(cfg.get("batch_norm", False))}
 
     def b1(names):
-        return BranchSpec("1d", tuple(ch.index(n) for n in names), conv, global_pool=gp)
+        return BranchSpec("1d", tuple(ch.index(n) for n in names), conv, **pooling)
 
     def b2(names):
-        return BranchSpec("2d", tuple(sch.index(n) for n in names), conv2d, global_pool=gp)
+        return BranchSpec("2d", tuple(sch.index(n) for n in names), conv2d, **pooling)
 
     arch = cfg["architecture"]
     if arch == "ff":

@@ -28,6 +28,7 @@ class BranchSpec:
     # conv branches: "max" = GlobalMaxPooling (the paper); "maxmean" = max and mean side by side (the mean says
     # how long or how often a pattern is present, which a maximum cannot: two detents or one)
     global_pool: str = "max"
+    batch_norm: bool = False  # conv branches: BatchNorm after each convolution (steadier, faster training)
 
     def __post_init__(self) -> None:
         if self.global_pool not in GLOBAL_POOLS:
@@ -35,12 +36,12 @@ class BranchSpec:
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "inputs": list(self.inputs), "layers": [list(_listify(l)) for l in self.layers],
-                "pool": self.pool, "global_pool": self.global_pool}
+                "pool": self.pool, "global_pool": self.global_pool, "batch_norm": self.batch_norm}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "BranchSpec":
         return cls(d["kind"], tuple(d["inputs"]), tuple(tuple(_tupleify(x) for x in l) for l in d["layers"]),
-                   int(d.get("pool", 1)), str(d.get("global_pool", "max")))
+                   int(d.get("pool", 1)), str(d.get("global_pool", "max")), bool(d.get("batch_norm", False)))
 
 
 def _listify(layer):
@@ -72,7 +73,10 @@ class _Branch(nn.Module):
             k = kernel if isinstance(kernel, tuple) else (kernel,) * len(size)
             s = stride if isinstance(stride, tuple) else (stride,) * len(size)
             k = tuple(min(ki, n) for ki, n in zip(k, size))  # a short input still gets a valid layer
-            layers += [conv(c, filters, k if len(k) > 1 else k[0], s if len(s) > 1 else s[0]), nn.ReLU()]
+            layers.append(conv(c, filters, k if len(k) > 1 else k[0], s if len(s) > 1 else s[0]))
+            if spec.batch_norm:
+                layers.append((nn.BatchNorm1d if spec.kind == "1d" else nn.BatchNorm2d)(filters))
+            layers.append(nn.ReLU())
             size = [(n - ki) // si + 1 for n, ki, si in zip(size, k, s)]
             c = filters
         self.body = nn.Sequential(*layers)
