@@ -155,6 +155,16 @@ def force_arg(description: str = "commanded force [N]; default from the componen
     return {"type": "number", "exclusiveMinimum": 0, "description": description}
 
 
+def position_action(name: str, description: str, key: str = "position") -> ActionSpec:
+    """The action of a control with named positions: move it to ``args[key]`` (optionally with a force)."""
+    return ActionSpec(name, description, {
+        "type": "object",
+        "additionalProperties": False,
+        "required": [key],
+        "properties": {key: {"type": ["string", "integer"]}, "force_n": force_arg()},
+    })
+
+
 class PositionedType(ComponentType):
     """Controls with named positions (toggle switches and the FLAP, LDG and speed-brake levers)."""
 

@@ -33,7 +33,8 @@ COMMON: dict[str, Any] = {
     "gains": {"dX": 1000.0, "dY": 1000.0, "dZ": 1000.0},  # delta pose in mm: comparable to N for unscaled models
     "augmentation": {"probability": 0.5, "dilation": 0.08, "shift": 40, "noise": 1.0},
     "training": {"epochs": 80, "patience": 12, "batch": 32, "lr": 2e-3, "weight_decay": 1e-4,
-                 "false_pass_weight": 1.0},  # loss weight of recordings where a PASS would be wrong
+                 "false_pass_weight": 1.0,  # loss weight of recordings where a PASS would be wrong
+                 "select": "loss"},  # early stopping on: "loss" (validation loss) | "calibrated_nll"
     "thresholds": {
         "false_pass_target": 0.005,  # on the validation split; the threshold is set to meet it with margin
         "pass_floor": 0.90,  # a PASS needs at least this calibrated probability of the commanded class

@@ -37,6 +37,9 @@ def _augment_batch(xb: np.ndarray, aug: dict[str, Any], noise: np.ndarray, rng: 
     return out
 
 
+SELECTION = ("loss", "calibrated_nll")  # what early stopping keeps the best epoch by
+
+
 def _usable(rec: Recording) -> bool:
     try:
         check_recording(rec)
@@ -63,6 +66,9 @@ def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarr
     yv_t = torch.as_tensor(yv)
     best, best_state, best_epoch, stale = float("inf"), None, -1, 0
     batch = int(train_cfg["batch"])
+    select = str(train_cfg.get("select", "loss"))
+    if select not in SELECTION:
+        raise ValueError(f"training.select {select!r} not one of {SELECTION}")
     history = []
     for epoch in range(int(train_cfg["epochs"])):
         net.train()
@@ -81,20 +87,25 @@ def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarr
             total += float(loss.detach()) * len(idx)
         net.eval()
         with torch.no_grad():
-            vl = float(loss_fn(net(xv, sv), yv_t))
+            lv = net(xv, sv)
+            vl = float(loss_fn(lv, yv_t))
+        # "calibrated_nll": the validation NLL at its best temperature, which is how the model will be used; the
+        # raw loss also punishes confidence that temperature scaling takes away, and stops a sharpening model early
+        crit = vl if select == "loss" else nll(lv.numpy(), yv, fit_temperature(lv.numpy(), yv))
         history.append((total / len(X), vl))
-        if vl < best - 1e-5:
-            best, best_epoch, stale = vl, epoch, 0
+        if crit < best - 1e-5:
+            best, best_epoch, stale = crit, epoch, 0
             best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
         else:
             stale += 1
-        log(f"epoch {epoch + 1}: train loss {total / len(X):.4f}, validation loss {vl:.4f}")
+        log(f"epoch {epoch + 1}: train loss {total / len(X):.4f}, validation loss {vl:.4f}, criterion {crit:.4f}")
         if stale >= int(train_cfg["patience"]):
             break
     if best_state is not None:
         net.load_state_dict(best_state)
     net.eval()
-    return {"epochs_run": len(history), "best_epoch": best_epoch + 1, "best_validation_loss": best}
+    return {"epochs_run": len(history), "best_epoch": best_epoch + 1, "selection": select,
+            "best_validation_criterion": best}
 
 
 def at_risk_weights(labels: np.ndarray, commanded: np.ndarray, cfg: dict[str, Any]) -> tuple[np.ndarray, int]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
+from arto_exec.components import ROBOT_FAULTS, ApproachSpec, FaultSpec, PositionedType, position_action
 from arto_exec.plugins import hookimpl
 
 from ._lever import GatedLever
@@ -15,18 +15,7 @@ class Flap(GatedLever, PositionedType):
     description = "FLAP lever: pull-up gate unlock, detents at 0/1/2/3/FULL, locks only when released in a gate"
     classes = {0: "not pulled enough / not unlocked", 1: "not moved far enough laterally (returned or between gates)",
                2: "moved to the commanded position and locked"}
-    actions = {
-        "set": ActionSpec(
-            "set",
-            "unlock the lever and move it to the named position",
-            {
-                "type": "object",
-                "additionalProperties": False,
-                "required": ["position"],
-                "properties": {"position": {"type": ["string", "integer"]}, "force_n": force_arg()},
-            },
-        )
-    }
+    actions = {"set": position_action("set", "unlock the lever and move it to the named position")}
     faults = {
         **{
             f.name: f

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
+from arto_exec.components import ROBOT_FAULTS, ApproachSpec, FaultSpec, PositionedType, position_action
 from arto_exec.plugins import hookimpl
 
 from ._lever import ABRUPT_SPEED, GatedLever
@@ -15,18 +15,8 @@ class LandingGear(GatedLever, PositionedType):
     description = "LDG lever: pull-out to unlock, long travel against a spring, locks at UP/DOWN"
     classes = {0: "not pulled enough / not unlocked", 1: "not moved far enough", 2: "correct but released abruptly",
                3: "correct, released gently"}
-    actions = {
-        "set": ActionSpec(
-            "set",
-            "pull the lever out, move it to UP or DOWN and release it gently",
-            {
-                "type": "object",
-                "additionalProperties": False,
-                "required": ["position"],
-                "properties": {"position": {"type": ["string", "integer"]}, "force_n": force_arg()},
-            },
-        )
-    }
+    reached_classes = frozenset({2})  # released abruptly, but the lever is locked at the commanded position
+    actions = {"set": position_action("set", "pull the lever out, move it to UP or DOWN and release it gently")}
     faults = {
         **{
             f.name: f

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
+from arto_exec.components import ROBOT_FAULTS, ApproachSpec, FaultSpec, PositionedType, position_action
 from arto_exec.plugins import hookimpl
 
 from ._lever import GatedLever
@@ -15,18 +15,7 @@ class SpeedBrake(GatedLever, PositionedType):
     description = "speed-brake lever: pull to unlock/arm, RET / 1/2 / FULL, a middle state that can be skipped"
     classes = {0: "not unlocked / wrong direction / not clamped", 1: "not moved far enough",
                2: "moved too far (skipped the middle state)", 3: "moved to the commanded position"}
-    actions = {
-        "set": ActionSpec(
-            "set",
-            "unlock the lever and move it to the named position",
-            {
-                "type": "object",
-                "additionalProperties": False,
-                "required": ["position"],
-                "properties": {"position": {"type": ["string", "integer"]}, "force_n": force_arg()},
-            },
-        )
-    }
+    actions = {"set": position_action("set", "unlock the lever and move it to the named position")}
     faults = {
         **{
             f.name: f

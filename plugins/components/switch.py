@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, FaultSpec, PositionedType, force_arg
+from arto_exec.components import ROBOT_FAULTS, ApproachSpec, FaultSpec, PositionedType, position_action
 from arto_exec.plugins import hookimpl
 from arto_exec.robot.sim.mechanism import Mechanism, Tool, implicit_step
 
@@ -33,18 +33,7 @@ class Switch(PositionedType):
     classes = {0: "not moved", 1: "moved by one position and engaged", 2: "moved by two positions and engaged"}
     action_name = "toggle"
     target_key = "to"
-    actions = {
-        "toggle": ActionSpec(
-            "toggle",
-            "push the bat handle to the named position",
-            {
-                "type": "object",
-                "additionalProperties": False,
-                "required": ["to"],
-                "properties": {"to": {"type": ["string", "integer"]}, "force_n": force_arg()},
-            },
-        )
-    }
+    actions = {"toggle": position_action("toggle", "push the bat handle to the named position", key="to")}
     faults = {
         **{
             f.name: f
