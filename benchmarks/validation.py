@@ -31,9 +31,11 @@ sys.path.insert(0, str(REPO))
 from arto_exec.learn.dataset import load_folder, prepare  # noqa: E402
 from arto_exec.learn.metrics import confusion_matrix, macro_f1  # noqa: E402
 from arto_exec.learn.plugin import validator_for  # noqa: E402
+from arto_exec.learn.reproduce import TUNING  # noqa: E402
 from arto_exec.learn.train import train  # noqa: E402
 from arto_exec.learn.validator import ModelValidator  # noqa: E402
 from arto_exec.plugins import get_plugins  # noqa: E402
+from arto_exec.signals.pipeline import UnusableRecording, check_recording  # noqa: E402
 
 MINIROCKET_SCRIPT = r"""
 import json, sys, time
@@ -51,6 +53,17 @@ for i in range(min(50, len(d["Xte"]))):
 import aeon
 print(json.dumps({"pred": pred.astype(int).tolist(), "fit_s": fit_s, "latency_s": lat, "aeon": aeon.__version__}))
 """
+
+
+def usable(recs: list) -> list:
+    out = []
+    for r in recs:
+        try:
+            check_recording(r)
+        except UnusableRecording:
+            continue
+        out.append(r)
+    return out
 
 
 def _stats(samples: list[float]) -> dict[str, float]:
@@ -128,13 +141,16 @@ def main() -> int:
         if not te_dir.is_dir():
             result["types"][name] = {"skipped": f"no test data in {te_dir}"}
             continue
-        train_recs = [r for _, r in load_folder(tr_dir, name)] if tr_dir.is_dir() else []
-        test_recs = [r for _, r in load_folder(te_dir, name)]
-        entry: dict = {"test_recordings": len(test_recs), "train_recordings": len(train_recs)}
+        train_recs = usable([r for _, r in load_folder(tr_dir, name)] if tr_dir.is_dir() else [])
+        test_all = [r for _, r in load_folder(te_dir, name)]
+        test_recs = usable(test_all)  # both models see the same recordings (the validator refuses the others)
+        entry: dict = {"test_recordings": len(test_recs), "train_recordings": len(train_recs),
+                       "test_unusable_left_out": len(test_all) - len(test_recs)}
         v = None
         if args.train or args.synthetic:
             t0 = time.perf_counter()
-            model, summary = train(name, train_recs, plugin_cfg=ct.validator, classes=ct.classes, threads=2)
+            model, summary = train(name, train_recs, plugin_cfg=ct.validator, classes=ct.classes, threads=2,
+                                   ctype=ct, overrides=None if args.synthetic else TUNING.get(name))
             entry["training"] = {"wall_s": time.perf_counter() - t0, **summary["timings"],
                                  "epochs": summary["fit"]["epochs_run"], "parameters": summary["parameters"]}
             v = ModelValidator(model)

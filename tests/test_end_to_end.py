@@ -64,8 +64,9 @@ def test_injected_faults_fail_exactly_those_steps(procedure, tmp_path):
     for step, outcome in got.items():
         if step in faults:
             assert outcome in ("FAIL", "INCONCLUSIVE"), (step, outcome)
-        else:
-            assert outcome in ("PASS", "SKIPPED"), (step, outcome)
+        else:  # never a FAIL for a sound control; an abstention is allowed within the validators' 3 % budget
+            assert outcome in ("PASS", "SKIPPED", "INCONCLUSIVE"), (step, outcome)
+    assert sum(o == "INCONCLUSIVE" for s, o in got.items() if s not in faults) <= 1, got
     skipped = [s for s, o in got.items() if o == "SKIPPED"]
     # a step is only skipped when an earlier faulted step on its own component left it in a state the step cannot
     # start from (unknown, or already where the step would put it)

@@ -31,20 +31,16 @@ def test_shipped_model_loads_and_matches_its_hash(name):
     for key in ("classes", "channels", "preprocessing", "temperature", "thresholds", "training", "training_data",
                 "metrics", "evaluation"):
         assert key in meta, key
-    prov = meta["training_data"]["provenance"]
-    assert len(prov["simulator_sources"]["sha256"]) == 64 and prov["seed"] == meta["evaluation"]["data_provenance"][
-        "seed"] - 1000  # the test set's seed was never used in training
-    assert meta["evaluation"]["data_provenance"]["simulator_sources"]["sha256"] == prov["simulator_sources"]["sha256"]
+    train_prov, test_prov = meta["training_data"]["provenance"], meta["evaluation"]["data_provenance"]
+    assert train_prov["seed"] == meta["training_data"]["simulation_seeds"][0]
+    assert test_prov["seed"] != train_prov["seed"]  # the evaluation data were never seen in training
+    assert len(train_prov["simulator_sources"]["sha256"]) == 64
+    assert test_prov["simulator_sources"]["sha256"] == train_prov["simulator_sources"]["sha256"]
 
 
 def test_shipped_models_are_well_under_20_mb():
     total = sum(f.stat().st_size for f in MODELS.rglob("*") if f.is_file())
     assert total < 20e6 / 2
-
-
-def _success_indices(ct) -> list[int]:
-    """Balanced simulation aims recording i at class i mod n_classes: the success classes, nominal actions."""
-    return sorted(ct.sim_nominal_classes)
 
 
 @pytest.mark.parametrize("name", TYPES)
@@ -53,7 +49,8 @@ def test_shipped_model_passes_fresh_nominal_recordings(name, plugins):
     v = validator_for(name)
     assert isinstance(v, ModelValidator)
     n = len(ct.classes)
-    indices = [k + n * j for j in range(2) for k in _success_indices(ct)][:3]
+    # balanced simulation aims recording i at class i mod n: the success classes come from nominal actions
+    indices = [k + n * j for j in range(2) for k in sorted(ct.sim_nominal_classes)][:3]
     checked = 0
     for i in indices:
         rec = simulate_one(name, FRESH_SEED, i, 3 * n, balanced=True)

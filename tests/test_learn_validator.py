@@ -16,6 +16,9 @@ from arto_exec.recording import Recording
 from test_learn_synth import button, data_set, recording
 
 
+QUICK = ["--set", "training.epochs=25", "--set", "training.patience=10"]  # the toy data need no more
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     """A button model trained through ``arto-exec train`` on 120 synthetic recordings."""
@@ -24,7 +27,8 @@ def trained(tmp_path_factory):
     for i, rec in enumerate(data_set(button, [0, 1] * 60, seed=1)):
         rec.save(data / f"rec_{i:03d}.npz")
     model = root / "model"
-    assert main(["train", "--component", "button", "--data", str(data), "--out", str(model), "--json"]) == 0
+    assert main(["train", "--component", "button", "--data", str(data), "--out", str(model), "--json",
+                 *QUICK]) == 0
     return {"data": data, "model": model}
 
 
@@ -116,12 +120,14 @@ def test_plugin_finds_the_model_under_the_models_root(trained, tmp_path, monkeyp
 
 
 def test_training_is_deterministic(trained):
+    from arto_exec.learn.cli import parse_overrides
     from arto_exec.learn.train import train
     from arto_exec.plugins import get_plugins
 
     ct = get_plugins().component_types["button"]
     recs = [Recording.load(p) for p in sorted(trained["data"].glob("*.npz"))]
-    model, _ = train("button", recs, plugin_cfg=ct.validator, classes=ct.classes, seed=0)
+    model, _ = train("button", recs, plugin_cfg=ct.validator, classes=ct.classes, seed=0,
+                     overrides=parse_overrides(QUICK[1::2]))
     meta = json.loads((trained["model"] / "metadata.json").read_text())
     model.save(trained["model"].parent / "again")
     assert model.sha256 == meta["sha256"]

@@ -15,14 +15,18 @@ from .nets import BranchSpec
 ARCHITECTURES = ("ff", "1d", "2d", "hybrid")
 HYBRID_LAYOUTS = ("all", "unit", "specific")
 FORCES, TORQUES, DELTAS = ("Fx", "Fy", "Fz"), ("Tx", "Ty", "Tz"), ("dX", "dY", "dZ")
+ROTATIONS = ("dRx", "dRy", "dRz")
 
 COMMON: dict[str, Any] = {
     "architecture": "1d",
-    # per conv layer: [filters, kernel, stride]; kernels 20..100, strides 10..50 % of the kernel (the paper)
-    "conv": [[16, 40, 8], [32, 20, 4]],
+    # per conv layer: [filters, kernel, stride]; kernels 20..100, strides 10..50 % of the kernel (the paper). Three
+    # layers, a receptive field of 2320 samples (4.6 s): it sees both throws of a 3-position toggle, or the unlock
+    # and the lock of a lever, at once; two layers (190 samples) could not tell one throw from two. The first
+    # stride of 20 samples (40 ms) is below the 30 Hz filter's time scale and halves the training time of stride 10.
+    "conv": [[16, 40, 20], [32, 20, 5], [64, 20, 4]],
     "conv2d": [[8, [5, 5], [2, 2]], [16, [3, 3], [2, 2]]],
     "dense": [64, 16],
-    "global_pool": "max",  # "max" (the paper's GlobalMaxPooling) | "maxmean"
+    "global_pool": "maxmean",  # "max" (the paper's GlobalMaxPooling) | "maxmean" (max and mean side by side)
     "batch_norm": False,
     "ff_dense": [128, 64, 16],
     "ff_pool": 10,
@@ -32,15 +36,19 @@ COMMON: dict[str, Any] = {
     "time_pool": 8,
     "gains": {"dX": 1000.0, "dY": 1000.0, "dZ": 1000.0},  # delta pose in mm: comparable to N for unscaled models
     "augmentation": {"probability": 0.5, "dilation": 0.08, "shift": 40, "noise": 1.0},
-    "training": {"epochs": 80, "patience": 12, "batch": 32, "lr": 2e-3, "weight_decay": 1e-4,
+    # cosine annealing: with a constant lr 2e-3 and patience 12, training stopped in noisy phases (button F1 0.977
+    # against 0.988, same data and seed). "calibrated_nll" (the NLL at the best temperature) is no criterion for
+    # separable data: every epoch scores ~0 and the first one is kept (a FLAP model of epoch 1)
+    "training": {"epochs": 80, "patience": 25, "batch": 32, "lr": 2e-3, "weight_decay": 1e-4,
                  "false_pass_weight": 1.0,  # loss weight of recordings where a PASS would be wrong
-                 "select": "loss"},  # early stopping on: "loss" (validation loss) | "calibrated_nll"
+                 "select": "loss",  # early stopping on: "loss" (validation loss) | "calibrated_nll"
+                 "lr_schedule": "cosine"},  # | "constant"
     "thresholds": {
         "false_pass_target": 0.005,  # on the validation split; the threshold is set to meet it with margin
         "pass_floor": 0.90,  # a PASS needs at least this calibrated probability of the commanded class
         "confidence_floor": 0.60,  # any verdict needs at least this
         "ood_quantile": 0.995,  # distance above this quantile of the validation data => out of distribution
-        "ood_margin": 1.05,  # ... times this
+        "ood_margin": 1.25,  # ... times this (1.05 abstained on 2 % of fresh in-distribution buttons)
         "max_inconclusive": 0.03,
     },
     "gradcam": "max",
@@ -50,12 +58,14 @@ COMMON: dict[str, Any] = {
 TYPE_DEFAULTS: dict[str, dict[str, Any]] = {
     "button": {"success_classes": [1], "target_length": 800, "transient_isolation": True, "scaling": None,
                "channels": ["Fz", "Tx", "Ty", "dZ"], "branches": [["Fz"], ["Tx", "Ty"], ["dZ"]],
-               "conv": [[16, 40, 4], [32, 20, 4]]},
+               "conv": [[16, 40, 4], [32, 20, 4], [64, 20, 2]],
+               # short inputs train fast: a longer run, and failures weighted up (the weak snap of low-force
+               # buttons is where the false passes come from)
+               "training": {"epochs": 100, "patience": 30, "false_pass_weight": 3.0}},
     "switch": {"success_classes": [1, 2], "target_length": 2000, "scaling": "standard"},
     "knob": {"success_classes": [1, 2, 3], "target_length": 2000, "scaling": "standard"},
     "flap": {"success_classes": [2], "target_length": 1800, "scaling": "standard"},
-    "ldg": {"success_classes": [3], "target_length": 3000, "scaling": "standard",
-            "conv": [[16, 60, 10], [32, 20, 4]]},
+    "ldg": {"success_classes": [3], "target_length": 3000, "scaling": "standard"},
     "speedbrake": {"success_classes": [3], "target_length": 1800, "scaling": "standard"},
 }
 
@@ -129,7 +139,7 @@ def branch_specs(cfg: dict[str, Any]) -> list[BranchSpec]:
     if layout == "all":
         return [b1(ch), b2(sch)]
     if layout == "unit":
-        units = [[c for c in ch if c in u] for u in (FORCES, TORQUES, DELTAS)]
+        units = [[c for c in ch if c in u] for u in (FORCES, TORQUES, DELTAS, ROTATIONS)]
         return [b1(u) for u in units if u] + [b2(u) for u in units[:2] if u and u[0] in sch]
     if layout == "specific":
         return [b1(b) for b in cfg["branches"]] + [b2(g) for g in groups2d]

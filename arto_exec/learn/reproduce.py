@@ -23,6 +23,17 @@ from typing import Any
 from .provenance import changed_files, read_provenance, simulator_sources, write_provenance
 
 TYPES = ("button", "switch", "knob", "flap", "ldg", "speedbrake")
+# Keys the built-in plugins declare (so TYPE_DEFAULTS cannot change them) whose values do not fit the simulated
+# programs: the paper's target lengths cut off the end of many simulated actions (the release of an LDG lever,
+# the second position of a switch), see docs/validators.md. Passed to ``arto-exec train`` as --set KEY=JSON and
+# recorded in the model's configuration; once a plugin declares the value itself its entry here changes nothing.
+TUNING: dict[str, dict[str, Any]] = {
+    "switch": {"target_length": 3500},
+    "knob": {"target_length": 4000},
+    "flap": {"target_length": 3000},
+    "ldg": {"target_length": 4200},
+    "speedbrake": {"target_length": 4400},
+}
 REPO = Path(__file__).resolve().parents[2]
 TRAIN_SEED_BASE, TEST_SEED_BASE = 1000, 2000
 SIMULATE_TRIES = 3
@@ -34,6 +45,10 @@ def _cli(*args: str) -> str:
     if p.returncode != 0:
         raise SystemExit(f"failed ({p.returncode}): {' '.join(cmd)}\n{p.stderr.strip()}")
     return p.stdout
+
+
+def tuning_args(name: str) -> list[str]:
+    return [a for k, v in sorted(TUNING.get(name, {}).items()) for a in ("--set", f"{k}={json.dumps(v)}")]
 
 
 def seeds(name: str) -> tuple[int, int]:
@@ -122,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
             simulate(name, args.count, train_seed, train_dir, args.workers)
             simulate(name, args.test_count, test_seed, test_dir, args.workers)
         train = json.loads(_cli("train", "--component", name, "--data", str(train_dir), "--out",
-                                str(args.models / name), "--seed", "0", "--threads", "2", "--json"))
+                                str(args.models / name), "--seed", "0", "--threads", "2", *tuning_args(name),
+                                "--json"))
         ev = json.loads(_cli("evaluate", "--component", name, "--data", str(test_dir), "--model",
                              str(args.models / name), "--json"))
         meta_path = args.models / name / "metadata.json"

@@ -5,6 +5,7 @@ Seeded end to end: the same data, configuration and seed give bit-identical weig
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, Callable
 
@@ -38,6 +39,7 @@ def _augment_batch(xb: np.ndarray, aug: dict[str, Any], noise: np.ndarray, rng: 
 
 
 SELECTION = ("loss", "calibrated_nll")  # what early stopping keeps the best epoch by
+LR_SCHEDULES = ("constant", "cosine")
 
 
 def _usable(rec: Recording) -> bool:
@@ -70,7 +72,14 @@ def fit_network(net: BranchNet, X: np.ndarray, S: np.ndarray | None, y: np.ndarr
     if select not in SELECTION:
         raise ValueError(f"training.select {select!r} not one of {SELECTION}")
     history = []
-    for epoch in range(int(train_cfg["epochs"])):
+    epochs = int(train_cfg["epochs"])
+    schedule = str(train_cfg.get("lr_schedule", "constant"))
+    if schedule not in LR_SCHEDULES:
+        raise ValueError(f"training.lr_schedule {schedule!r} not one of {LR_SCHEDULES}")
+    for epoch in range(epochs):
+        if schedule == "cosine":  # anneal to zero over the epoch budget: the late epochs settle instead of jumping
+            for g in opt.param_groups:
+                g["lr"] = float(train_cfg["lr"]) * 0.5 * (1.0 + math.cos(math.pi * epoch / epochs))
         net.train()
         order = rng.permutation(len(X))
         total = 0.0

@@ -83,7 +83,9 @@ class ModelValidator:
             X, preps = prepare([recs[i] for i in usable], self.pcfg)
             Xs = self.model.scaler.transform(X)
             xt, st = tensors(Xs, scaleogram_stack(X, self.cfg))
-            logits, feats = logits_of(self.model.net, xt, st)
+            # one recording at a time: batched convolutions round differently, and a verdict must not depend on
+            # what else was validated with it (revalidation of a run gives the same confidences, bit for bit)
+            logits, feats = logits_of(self.model.net, xt, st, batch=1)
             probs = softmax(logits, self.model.temperature)
             fd = self.model.ood_feature.distance(feats)
             idist = self.model.ood_input.distance(input_summary(Xs))

@@ -16,10 +16,10 @@ from ..recording import SAMPLE_RATE_HZ, Recording
 from .filters import butter_lowpass
 from .frames import wrench_to_tcp
 from .length import fit_length, residual_std
-from .pose import delta_position
+from .pose import delta_position, delta_rotation
 from .transient import Transient, isolate_transient
 
-CHANNELS = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz", "dX", "dY", "dZ")
+CHANNELS = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz", "dX", "dY", "dZ", "dRx", "dRy", "dRz")
 WRENCH_CHANNELS = CHANNELS[:6]
 MIN_SAMPLES = 50  # shorter than this is not an actuation (0.1 s)
 RATE_TOLERANCE = 0.05
@@ -83,12 +83,13 @@ def check_recording(rec: Recording) -> None:
 
 
 def all_channels(rec: Recording, cfg: PreprocessConfig) -> tuple[np.ndarray, np.ndarray]:
-    """All nine channels (N, 9) after rotation, filtering and delta pose, and their noise std (9,)."""
+    """All twelve channels (N, 12) after rotation, filtering and delta pose, and their noise std (12,)."""
     w = wrench_to_tcp(rec.wrench, rec.tcp_pose, negate_fz=cfg.negate_fz)
     wf = butter_lowpass(w, cfg.cutoff_hz)
     d = delta_position(rec.tcp_pose, cfg.delta_frame)
-    noise = np.concatenate([residual_std(w, wf), np.zeros(3)])
-    return np.concatenate([wf, d], axis=1), noise
+    r = delta_rotation(rec.tcp_pose)
+    noise = np.concatenate([residual_std(w, wf), np.zeros(6)])
+    return np.concatenate([wf, d, r], axis=1), noise
 
 
 def preprocess(rec: Recording, cfg: PreprocessConfig, rng: np.random.Generator | None = None) -> Preprocessed:
