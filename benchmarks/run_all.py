@@ -72,7 +72,7 @@ def main() -> int:
         "planning": run_json(["benchmarks/planning.py", "--repeats", "1" if q else "3"], 1800),
         "simulator": run_json(["benchmarks/simulator.py", "--count", "200" if q else "1000"], 1800),
         "sim_vs_real": run_json(["benchmarks/sim_vs_real.py"], 600),
-        "validation": run_json(["benchmarks/validation.py", "--latency-n", "50" if q else "200"], 1800),
+        "validation": run_json(["benchmarks/validation.py", "--synthetic", "--latency-n", "50" if q else "200"], 1800),
     }
     with tempfile.TemporaryDirectory() as tmp:
         result["end_to_end"] = [end_to_end(p, Path(tmp)) for p in sorted((REPO / "procedures").glob("*.yaml"))]
