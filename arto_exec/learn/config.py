@@ -63,7 +63,10 @@ TYPE_DEFAULTS: dict[str, dict[str, Any]] = {
                # buttons is where the false passes come from)
                "training": {"epochs": 100, "patience": 30, "false_pass_weight": 3.0}},
     "switch": {"success_classes": [1, 2], "target_length": 2000, "scaling": "standard"},
-    "knob": {"success_classes": [1, 2, 3], "target_length": 2000, "scaling": "standard"},
+    "knob": {"success_classes": [1, 2, 3], "target_length": 2000, "scaling": "standard",
+             # six classes told apart by the count of detent ripples: patience 25 stopped at epoch 46 (F1 0.967,
+             # 5.5 % INCONCLUSIVE); 120 epochs, patience 40: F1 0.972, 2.3 %
+             "training": {"epochs": 120, "patience": 40}},
     "flap": {"success_classes": [2], "target_length": 1800, "scaling": "standard"},
     "ldg": {"success_classes": [3], "target_length": 3000, "scaling": "standard"},
     "speedbrake": {"success_classes": [3], "target_length": 1800, "scaling": "standard"},
