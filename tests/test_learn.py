@@ -1,4 +1,5 @@
-"""Grad-CAM, calibration, the false-pass metric and the threshold policy, on models whose answer is known."""
+"""Grad-CAM, calibration, the false-pass metric and the threshold policy, on models whose answer is known; the
+commanded class, the loss weights, --set overrides and the simulator provenance, on hand-made cases."""
 
 from __future__ import annotations
 
@@ -6,17 +7,24 @@ import numpy as np
 import pytest
 import torch
 
+from arto_exec.errors import InputError
 from arto_exec.learn.calibration import fit_temperature, nll, softmax
+from arto_exec.learn.cli import parse_overrides
+from arto_exec.learn.dataset import commanded_class
 from arto_exec.learn.gradcam import grad_cam
 from arto_exec.learn.metrics import ABSTAIN, evaluation, false_pass_rate, false_passes, macro_f1, confusion_matrix
 from arto_exec.learn.nets import BranchNet, BranchSpec
 from arto_exec.learn.ood import Mahalanobis
 from arto_exec.learn.policy import UNKNOWN_COMMAND, choose_thresholds, decide, resolve_commanded
+from arto_exec.learn.provenance import changed_files, simulator_sources
+from arto_exec.learn.train import at_risk_weights, train
+from arto_exec.recording import Recording
 
 
-def _one_channel_net() -> BranchNet:
+def _one_channel_net(global_pool: str = "max") -> BranchNet:
     """Two 1D branches; only branch 0 (channel 0) has weights: a moving average whose maximum drives class 1."""
-    specs = [BranchSpec("1d", (0,), ((2, 20, 5),)), BranchSpec("1d", (1,), ((2, 20, 5),))]
+    specs = [BranchSpec("1d", (0,), ((2, 20, 5),), global_pool=global_pool),
+             BranchSpec("1d", (1,), ((2, 20, 5),), global_pool=global_pool)]
     net = BranchNet(specs, 1000, 2, dense=(), dropout=0.0)
     with torch.no_grad():
         for p in net.parameters():
@@ -27,12 +35,14 @@ def _one_channel_net() -> BranchNet:
     return net.eval()
 
 
-@pytest.mark.parametrize("pooling", ["max", "mean"])
-def test_gradcam_lights_up_the_only_channel_and_span_the_network_reads(pooling):
+@pytest.mark.parametrize("pooling,global_pool", [("max", "max"), ("mean", "max"), ("max", "maxmean")])
+def test_gradcam_lights_up_the_only_channel_and_span_the_network_reads(pooling, global_pool):
     x = np.abs(np.random.default_rng(0).normal(0, 0.05, (1, 2, 1000))).astype(np.float32)
     x[0, 0, 300:400] += 3.0
     x[0, 1, 700:800] += 3.0  # a bump in the channel nobody reads
-    cams, logits = grad_cam(_one_channel_net(), torch.as_tensor(x), None, 1, pooling)
+    net = _one_channel_net(global_pool)
+    assert net.out.in_features == (4 if global_pool == "max" else 8)  # maxmean: max and mean of every filter
+    cams, logits = grad_cam(net, torch.as_tensor(x), None, 1, pooling)
     assert int(logits.argmax()) == 1
     m0, m1 = cams[0].cam, cams[1].cam
     assert m0.shape == (1000,) and m0.max() == pytest.approx(1.0)
@@ -127,3 +137,62 @@ def test_mahalanobis_distance_to_nearest_class_mean():
     m = Mahalanobis.fit(Z, np.array([0, 0, 1, 1] * 10))
     d = m.distance(np.array([[1.0, 0.0], [1.0, 30.0]]))
     assert d[0] < 1e-9 and d[1] > 10
+
+
+# ---- what a recording was commanded to reach, and the loss weights that follow ---------------------------------
+def _sim_meta(action: str, args: dict, state, params: dict, label: int) -> Recording:
+    n = 60
+    return Recording(np.arange(n) / 500.0, np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6)),
+                     meta={"action": action, "args": args, "state_before": state, "label": label,
+                           "params": {"component": params}})
+
+
+def test_commanded_class_follows_the_recorded_action(plugins):
+    knob, switch = plugins.component_types["knob"], plugins.component_types["switch"]
+    turned_back_two = _sim_meta("rotate", {"detents": -2}, 5, {"detents": 8, "detent_torque_nm": 0.3}, 5)
+    assert commanded_class(turned_back_two, [1, 2, 3], knob) == 2
+    a_to_c = _sim_meta("toggle", {"to": "C"}, "A", {"positions": ["A", "B", "C"], "throw_force_n": 5.0}, 1)
+    assert commanded_class(a_to_c, [1, 2], switch) == 2
+    assert commanded_class(a_to_c, [1, 2]) == UNKNOWN_COMMAND  # without the plugin: the pessimistic rule
+    no_params = _sim_meta("toggle", {"to": "C"}, "A", {}, 1)  # a switch cannot tell without its positions
+    assert commanded_class(no_params, [1, 2], switch) == UNKNOWN_COMMAND
+    a_to_c.meta["expected_class"] = 1  # an explicit command wins
+    assert commanded_class(a_to_c, [1, 2], switch) == 1
+
+
+def test_at_risk_recordings_weigh_false_pass_weight():
+    labels = np.array([0, 1, 2, 1, 0])
+    commanded = np.array([1, 1, 1, 2, UNKNOWN_COMMAND])
+    w, n = at_risk_weights(labels, commanded, {"training": {"false_pass_weight": 3.0}, "success_classes": [1, 2]})
+    # a pass would be wrong for: 0 (failure), 2 (another success than commanded), 3 (likewise), 4 (unknown, failure)
+    assert w.tolist() == [3.0, 1.0, 3.0, 3.0, 3.0] and n == 4
+
+
+def test_set_overrides_nest_by_dots_and_refuse_bad_json():
+    assert parse_overrides(["training.epochs=60", "conv=[[8,20,5]]", "training.lr_schedule=\"cosine\""]) == {
+        "training": {"epochs": 60, "lr_schedule": "cosine"}, "conv": [[8, 20, 5]]}
+    with pytest.raises(InputError):
+        parse_overrides(["training.epochs=sixty"])
+
+
+def test_simulator_provenance_names_the_changed_file(tmp_path):
+    for rel in ("arto_exec/robot/sim/a.py", "plugins/components/b.py", "plugins/components/notes.txt"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("x = 1\n")
+    before = simulator_sources(tmp_path)
+    assert sorted(before["files"]) == ["arto_exec/robot/sim/a.py", "plugins/components/b.py"]
+    (tmp_path / "plugins/components/b.py").write_text("x = 2\n")
+    after = simulator_sources(tmp_path)
+    assert after["sha256"] != before["sha256"] and changed_files(before, after) == ["plugins/components/b.py"]
+
+
+def test_training_skips_unusable_recordings_and_counts_them():
+    from test_learn_synth import button, data_set
+
+    recs = data_set(button, [0, 1] * 15, seed=4)
+    short = button(1, np.random.default_rng(5))
+    recs.append(Recording(short.t[:30], short.tcp_pose[:30], short.wrench[:30], short.q[:30], dict(short.meta)))
+    model, _ = train("button", recs, plugin_cfg=None, classes={0: "fail", 1: "pressed"}, seed=0,
+                     overrides={"training": {"epochs": 2, "patience": 2}})
+    assert model.extra["training"]["unusable_skipped"] == 1
+    assert sum(model.extra["training"]["split"].values()) == 30

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from arto_exec.recording import Recording
 from arto_exec.signals import analysis
@@ -13,7 +14,7 @@ from arto_exec.signals.filters import butter_lowpass
 from arto_exec.signals.frames import wrench_to_tcp
 from arto_exec.signals.length import fit_length, residual_std
 from arto_exec.signals.pipeline import PreprocessConfig, UnusableRecording, preprocess
-from arto_exec.signals.pose import delta_position
+from arto_exec.signals.pose import delta_position, delta_rotation
 from arto_exec.signals.scaling import StandardScaler
 from arto_exec.signals.transient import (isolate_transient, select_start, short_time_energy,
                                           threshold_indices)
@@ -125,6 +126,16 @@ def test_delta_position_base_and_start_tcp_frame():
     np.testing.assert_allclose(delta_position(pose, "tcp"), [[0, 0, 0], [0, 0, 0.01], [0.01, 0, 0.01]], atol=1e-12)
     with pytest.raises(ValueError):
         delta_position(pose, "world")
+
+
+def test_delta_rotation_about_the_start_tool_axis_across_the_rotvec_flip():
+    # tool pointing down (pi about base x), then turned about its own axis by 30 and by 170 degrees: the rotation
+    # vectors of the later samples flip sign near pi, the turn since the start must not
+    base = Rotation.from_rotvec([np.pi, 0, 0])
+    turns = np.deg2rad([0.0, 30.0, 170.0, -40.0])
+    rv = np.array([(base * Rotation.from_rotvec([0, 0, a])).as_rotvec() for a in turns])
+    pose = np.concatenate([np.zeros((4, 3)), rv], axis=1)
+    np.testing.assert_allclose(delta_rotation(pose), np.column_stack([np.zeros((4, 2)), turns]), atol=1e-9)
 
 
 # ---- scaling -----------------------------------------------------------------------------------------------------

@@ -87,7 +87,8 @@ def all_channels(rec: Recording, cfg: PreprocessConfig) -> tuple[np.ndarray, np.
     w = wrench_to_tcp(rec.wrench, rec.tcp_pose, negate_fz=cfg.negate_fz)
     wf = butter_lowpass(w, cfg.cutoff_hz)
     d = delta_position(rec.tcp_pose, cfg.delta_frame)
-    r = delta_rotation(rec.tcp_pose)
+    # about 3 ms for a 4400-sample recording: only when a model reads them (zeros otherwise)
+    r = delta_rotation(rec.tcp_pose) if set(cfg.channels) & set(CHANNELS[9:]) else np.zeros((len(d), 3))
     noise = np.concatenate([residual_std(w, wf), np.zeros(6)])
     return np.concatenate([wf, d, r], axis=1), noise
 
