@@ -303,6 +303,13 @@ class Sequencer:
         fig = res.evidence.get("figure")
         if fig:  # the validator names its figure inside evidence_dir; the record wants run-relative paths
             res.evidence["figure"] = f"evidence/{Path(fig).name}"
+        failure = (self._last_recording.meta.get("program") or {}).get("failure") if self._last_recording else None
+        if failure:  # the program's own sensors say the action did not happen (e.g. a grasp on nothing)
+            res.outcome = Outcome.INCONCLUSIVE
+            res.abstain_reason = f"actuation program: {failure}"
+            res.cause = res.abstain_reason + (f" (validator said {v.class_index}: {res.class_label}, not used)"
+                                              if v.class_index is not None else "")
+            return
         if v.abstain_reason is not None or v.class_index is None:
             res.outcome = Outcome.INCONCLUSIVE
             res.abstain_reason = v.abstain_reason or "no class predicted"

@@ -53,6 +53,8 @@ class Rocker(ComponentType):
             ctx.force_mode([0, 0, 1, 0, 0, 0], [0, 0, -force, 0, 0, 0], [0.1, 0.1, 0.02, 0.2, 0.2, 0.2])
             ctx.cycle()
         ctx.notes["pushed_cycles"] = 200
+        if force == 7:  # what a program reports when its own sensors show nothing was actuated
+            ctx.notes["failure"] = "the rocker was not where the cockpit file has it"
 
 
 @hookimpl
@@ -265,6 +267,18 @@ def test_expected_failure_passes_when_the_control_does_not_actuate(rocker_plugin
     assert res["s1"].outcome is Outcome.PASS and out.exit_code == 0
     out, _, res = run(tmp_path / "again", steps, answers={"s1": [1]})
     assert res["s1"].outcome is Outcome.FAIL and "expected the action to fail" in res["s1"].cause
+
+
+def test_program_reported_failure_is_never_a_pass_whatever_the_validator_says(rocker_plugin, tmp_path):
+    steps = """
+    - {id: s1, action: rock, component: R1, args: {force_n: 7}}
+    - {id: s2, action: rock, component: R2}
+    """
+    out, _, res = run(tmp_path, steps, answers={"s1": [1]})  # the validator would pass it
+    assert res["s1"].outcome is Outcome.INCONCLUSIVE and out.exit_code == 1
+    assert res["s1"].cause.startswith("actuation program: the rocker was not where the cockpit file has it")
+    assert res["s1"].state_after is None  # unknown: nothing says what the program left behind
+    assert res["s2"].outcome is Outcome.PASS
 
 
 def test_no_validator_means_inconclusive_never_pass(rocker_plugin, tmp_path):

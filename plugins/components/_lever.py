@@ -21,6 +21,7 @@ from typing import Any
 
 from arto_exec.robot.sim.mechanism import Mechanism, PadGrip, Tool, implicit_step
 
+from ._grasp import abort_ungrasped
 from ._program import Program, limits
 
 PLATE = 0.85  # gate plate height, fraction of the lift
@@ -32,6 +33,7 @@ K_STOP = 2e5  # N/m, seat, plate, walls, end stops
 K_WALL = 5e4
 WALL_M = 0.002  # how far past a slot's edge its wall acts (further out, the plate holds the lever up instead)
 CHAMFER_M = 0.003  # lead-in chamfer on the upper half of each slot wall
+V_SLOPE = 0.2  # the slot's floor rises this much per metre off its centre: the spring centres a seated lever
 
 # ---- program ------------------------------------------------------------------------------------------------------
 GRIP_FORCE = 0.5
@@ -48,6 +50,7 @@ SEAT_S = 0.5  # pull ramped down over this: the lever goes into its gate at a fe
 HOLD_S = 0.2
 SEAT_TIMEOUT_S = 2.0
 SEATED_M = 0.001  # within this of its starting depth the lever is back in a gate
+TRAVEL_TOL_M = 0.0001  # stop this short of the target: under one cycle of travel at the lateral speed limit
 
 
 class LeverMechanism(Mechanism):
@@ -135,7 +138,12 @@ class LeverMechanism(Mechanism):
             if h < floor:
                 f += K_STOP * (h - floor)
                 k += K_STOP
-        elif abs(d) <= GATE_HALF_M and h < 0.0:  # the bottom of the slot
+        elif abs(d) <= GATE_HALF_M:  # the slot's V-shaped floor
+            floor = V_SLOPE * abs(d)
+            if h < floor:
+                f += K_STOP * (h - floor)
+                k += K_STOP
+        if h < 0.0:  # also under a lever pressed into a slot's wall: it cannot sink into the panel
             f += K_STOP * h
             k += K_STOP
         top = self.lift + 0.004
@@ -156,6 +164,9 @@ class LeverMechanism(Mechanism):
             if 0.0 < out < WALL_M:  # inside a slot, pushed against its side wall
                 f += K_WALL * math.copysign(out, d)
                 k += K_WALL
+            elif in_slot and h < V_SLOPE * abs(d):  # on the V floor: the load slides it to the centre
+                f += K_STOP * (V_SLOPE * abs(d) - h) * V_SLOPE * math.copysign(1.0, d)
+                k += K_STOP * V_SLOPE * V_SLOPE
         elif 0.0 < out < CHAMFER_M and h < self.chamfer(d):
             # on the chamfer: the load on the edge pushes the lever sideways into its slot
             slope = 0.5 * plate / CHAMFER_M
@@ -240,8 +251,11 @@ class LeverMechanism(Mechanism):
 
     # ---- bookkeeping ----
     def index_now(self) -> int | None:
-        k = self.slot(self.s)
-        return k if (k is not None and self.h < SEATED * self.lift) else None
+        if self.h >= SEATED * self.lift:
+            return None
+        # seated means in a slot: low down, the only places are the slots and the elastic give of their walls
+        k = self.nearest(self.s)
+        return k if abs(self.s - self.gates[k]) <= GATE_HALF_M + WALL_M else None
 
     def state(self):
         k = self.index_now()
@@ -355,6 +369,9 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
     robot.gripper.move(1.0, 0.6, GRIP_FORCE)
     grasped = bool(robot.gripper.object_detected())
     prog = Program(ctx)
+    if not grasped:  # the fingers closed on nothing: pulling now would only move the arm
+        abort_ungrasped(prog, "handle")
+        return
     # 1. pull until clear of the gate
     sel = (0, 0, 1, 0, 0, 0)
     pull = [0.0, 0.0, force, 0.0, 0.0, 0.0]
@@ -387,7 +404,7 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
             resist = -d * prog.reaction(s)[0]
             # the handle trails the TCP by the grasp's give under the force it takes to move it
             give = min(max(resist, 0.0) / GRASP_STIFFNESS, MAX_GIVE_M)
-            if moved >= abs(dx) - 0.0005 + give or resist > BLOCKED * lateral_force:
+            if moved >= abs(dx) - TRAVEL_TOL_M + give or resist > BLOCKED * lateral_force:
                 break
             if moved > best + 2e-4:
                 best, k_best = moved, prog.k
@@ -420,3 +437,4 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
     robot.gripper.move(0.0, 1.0, GRIP_FORCE)
     prog.finish()
     prog.note(grasped=grasped, unlocked=unlocked, moved_m=round(moved, 5))
+

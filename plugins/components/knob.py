@@ -9,6 +9,7 @@ from arto_exec.components import ROBOT_FAULTS, ActionSpec, ApproachSpec, Compone
 from arto_exec.plugins import hookimpl
 from arto_exec.robot.sim.mechanism import Mechanism, PadGrip, Tool, implicit_step
 
+from ._grasp import abort_ungrasped
 from ._program import Program, limits
 
 MAX_DETENTS_PER_ACTION = 3  # the taxonomy distinguishes turns of 1, 2 and 3 states
@@ -143,6 +144,9 @@ class Knob(ComponentType):
         robot = ctx.robot
         robot.gripper.move(1.0, GRIP_SPEED, GRIP_FORCE)  # blocks until the fingers stop on the knob
         prog = Program(ctx)
+        if not robot.gripper.object_detected():  # closed on nothing: turning the wrist would turn no knob
+            abort_ungrasped(prog, "knob cap")
+            return
         prog.hold(int(CLAMP_HOLD_S / 0.002))
         # only the rotation is compliant: against the stiff grasp the force loop would ring on the other axes
         sel = (0, 0, 0, 0, 0, 1)
