@@ -38,11 +38,27 @@ def outcomes(record: dict) -> dict[str, str]:
     return {s["id"]: s["outcome"] for s in record["steps"]}
 
 
+def wrong_passes(archive: Path, record: dict) -> list[tuple[str, int, int]]:
+    """PASS steps whose recording the simulated mechanism says did something else than commanded: the false
+    passes by the simulator's own ground truth (a validator agreeing with itself proves nothing)."""
+    from arto_exec.recording import Recording
+
+    run_dir = next(p for p in sorted(archive.iterdir()) if p.is_dir() and not p.name.startswith("."))
+    out = []
+    for s in record["steps"]:
+        if s["outcome"] == "PASS":
+            truth = Recording.load(run_dir / s["recording"]["file"]).meta["ground_truth"]["label"]
+            if truth != s["expected_class"]:
+                out.append((s["id"], truth, s["expected_class"]))
+    return out
+
+
 @needs_models
 @pytest.mark.parametrize("procedure", sorted(PROCS))
 def test_nominal_procedure_passes_every_step(procedure, tmp_path):
     rc, record = run(procedure, tmp_path)
     assert set(outcomes(record).values()) == {"PASS"}, outcomes(record)
+    assert not wrong_passes(tmp_path, record)
     assert rc == 0
     assert verify_archive(tmp_path).ok
 
@@ -67,6 +83,7 @@ def test_injected_faults_fail_exactly_those_steps(procedure, tmp_path):
         else:  # never a FAIL for a sound control; an abstention is allowed within the validators' 3 % budget
             assert outcome in ("PASS", "SKIPPED", "INCONCLUSIVE"), (step, outcome)
     assert sum(o == "INCONCLUSIVE" for s, o in got.items() if s not in faults) <= 1, got
+    assert not wrong_passes(tmp_path, record)
     skipped = [s for s, o in got.items() if o == "SKIPPED"]
     # a step is only skipped when an earlier faulted step on its own component left it in a state the step cannot
     # start from (unknown, or already where the step would put it)

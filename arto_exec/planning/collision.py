@@ -24,6 +24,8 @@ from .ur5e import UR5e
 
 DEFAULT_MARGIN_M = 0.01
 DEFAULT_CONTACT_MARGIN_M = 0.002  # end effector to the target's own panel on the entry line
+ENVELOPE_POINT_RADIUS_M = 1e-6  # the TCP as a sphere, for the envelope test in the broadphase
+ENVELOPE_SLAB_M = 10.0  # thickness of the slabs outside the envelope (the arm reaches 1 m)
 CLEARANCE_CHUNK = 8  # configurations per swept box in the clearance bound
 FREE_RESOLUTION_M = 0.005  # largest displacement of any robot point between checks, joint-space motion
 LINE_RESOLUTION_M = 0.001  # the same on the slow straight lines next to the panel
@@ -91,8 +93,33 @@ class CollisionWorld:
         for k, (a, b) in enumerate(self.pairs):
             if b >= self.n_parts:
                 self.world_pair[a, b - self.n_parts] = k
+        self.envelope_geoms = self._add_envelope() if self.envelope is not None else []
         self._init_bounds(moving)
         self._checkers: dict[tuple[str | None, bool], Checker] = {}
+
+    def _add_envelope(self) -> list[int]:
+        """A point at the TCP and six slabs just outside the envelope, checked against each other at zero margin
+        after every other pair: the envelope test runs in the same broadphase call as the collision checks.
+
+        Not in ``pairs`` (these are not bodies of the cockpit); ``outside_envelope`` is the same test in numpy.
+        """
+        lo, hi = self.envelope
+        tcp = self.model.model.frames[self.model.tcp_id]
+        point = self.geom.addGeometryObject(pin.GeometryObject("envelope/tcp", tcp.parentJoint, tcp.placement,
+                                                               coal.Sphere(ENVELOPE_POINT_RADIUS_M)))
+        centre, span = (lo + hi) / 2, (hi - lo) + 2 * ENVELOPE_SLAB_M
+        out = [point]
+        for axis in range(3):
+            for side, face in ((-1, lo[axis]), (1, hi[axis])):
+                size = span.copy()
+                size[axis] = ENVELOPE_SLAB_M
+                c = centre.copy()
+                c[axis] = face + side * ENVELOPE_SLAB_M / 2
+                g = self.geom.addGeometryObject(pin.GeometryObject(f"envelope/{'-+'[side > 0]}{'xyz'[axis]}", 0,
+                                                                   pin.SE3(np.eye(3), c), coal.Box(*size)))
+                self.geom.addCollisionPair(pin.CollisionPair(point, g))
+                out.append(g)
+        return out
 
     # ---- numpy bounds: key points (how far the robot moves) and cover spheres (how near it comes) ------------------
     def _init_bounds(self, moving: list[int]) -> None:
@@ -216,6 +243,9 @@ class Checker:
                     else:
                         g = world.n_parts + w
                         margins[i, g] = margins[g, i] = world.contact_margin + self.inflation
+        point, *slabs = world.envelope_geoms or [None]
+        for g in slabs:  # the TCP itself against the envelope: no margin, no inflation (ENVELOPE_INSET_M is in it)
+            margins[point, g] = margins[g, point] = 0.0
         self.gdata.setSecurityMargins(geom, margins, True, True)
         # placements must be valid before the broadphase builds its tree (fresh data holds uninitialized memory)
         pin.updateGeometryPlacements(model, self.data, geom, self.gdata, pin.neutral(model))
@@ -235,8 +265,7 @@ class Checker:
         if len(Q) == 0:
             return -1
         hits = np.asarray(pin.computeCollisionsInParallel(1, self.pool, np.asfortranarray(Q.T), True, True), bool)
-        outside = self.outside_envelope(Q)
-        hit = np.flatnonzero(hits | outside)
+        hit = np.flatnonzero(hits)
         return int(hit[0]) if len(hit) else -1
 
     def outside_envelope(self, Q: np.ndarray) -> np.ndarray:

@@ -100,31 +100,77 @@ def sample_selection(world: CollisionWorld, q: np.ndarray, resolution_m: float) 
 
 @dataclass
 class EdgeChecker:
-    """Edge checks against one checker, with counters for the benchmark."""
+    """Edge checks against one checker, with counters for the benchmark.
+
+    Coarse to fine: the configurations 1 deg apart along the edge are checked first (they need no kinematics,
+    and most blocked edges are found among them), then the ones the displacement bound adds between them; both
+    sets together are ``edge_configurations``.
+    """
 
     world: CollisionWorld
     checker: Checker
     edges: int = 0
     configurations: int = 0
 
+    def _coarse(self, qa: np.ndarray, qb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n0 = max(1, int(np.ceil(np.max(np.abs(qb - qa)) / RES_JOINT_RAD)))
+        s0 = np.linspace(0.0, 1.0, n0 + 1)
+        return s0, qa + s0[:, None] * (qb - qa)
+
+    def _fine(self, qa: np.ndarray, qb: np.ndarray, s0: np.ndarray, coarse: np.ndarray) -> tuple[np.ndarray,
+                                                                                                 np.ndarray]:
+        """The configurations the displacement bound adds between the coarse ones, and where each coarse one
+        falls in ``edge_configurations`` order."""
+        parts = np.maximum(1, np.ceil(resolution_weights(self.world, coarse, self.checker.resolution_m)).astype(int))
+        at = np.concatenate([[0], np.cumsum(parts)])
+        fine = qa + _subdivide(s0, parts)[:, None] * (qb - qa)
+        return np.delete(fine, at, axis=0), at
+
+    def quickly_blocked(self, qa: np.ndarray, qb: np.ndarray, n: int = 16) -> bool:
+        """Whether one of the first ``n`` coarse configurations in bisection order collides: a cheap test that
+        finds most blocked edges, before the exact check of a whole edge or trajectory."""
+        s0, coarse = self._coarse(qa, qb)
+        k = self.checker.first_collision(coarse[bisection_order(len(coarse))[:n]])
+        self.configurations += min(n, len(coarse)) if k < 0 else k + 1
+        return k >= 0
+
     def free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
-        """Whether the whole edge is free (checked in bisection order: a blocked edge is found early)."""
-        Q = edge_configurations(self.world, qa, qb, self.checker.resolution_m)
-        order = bisection_order(len(Q))
+        """Whether the whole edge is free (each set checked in bisection order: a blocked edge is found early)."""
         self.edges += 1
-        self.configurations += len(Q)
-        return self.checker.first_collision(Q[order]) < 0
+        s0, coarse = self._coarse(qa, qb)
+        k = self.checker.first_collision(coarse[bisection_order(len(coarse))])
+        if k >= 0:
+            self.configurations += k + 1
+            return False
+        self.configurations += len(coarse)
+        extra, _ = self._fine(qa, qb, s0, coarse)
+        k = self.checker.first_collision(extra[bisection_order(len(extra))])
+        self.configurations += len(extra) if k < 0 else k + 1
+        return k < 0
 
     def free_prefix(self, qa: np.ndarray, qb: np.ndarray) -> tuple[np.ndarray, bool]:
         """The last free configuration of the edge walked from qa (qa itself if the first step is blocked), and
-        whether the whole edge is free: one batch call, checked in order up to the first collision."""
-        Q = edge_configurations(self.world, qa, qb, self.checker.resolution_m)
-        k = self.checker.first_collision(Q)
+        whether the whole edge is free; configurations are checked in order, up to the first collision."""
         self.edges += 1
-        self.configurations += len(Q) if k < 0 else k + 1
-        if k < 0:
-            return Q[-1], True
-        return Q[max(k - 1, 0)], False
+        s0, coarse = self._coarse(qa, qb)
+        kc = self.checker.first_collision(coarse)
+        m = len(coarse) if kc < 0 else kc + 1  # the coarse configurations up to the first blocked one
+        self.configurations += m
+        if m < 2:
+            return coarse[0], False
+        extra, at = self._fine(qa, qb, s0[:m], coarse[:m])
+        ke = self.checker.first_collision(extra)
+        self.configurations += len(extra) if ke < 0 else ke + 1
+        order = np.delete(np.arange(at[-1] + 1), at)  # position of each extra configuration along the edge
+        first = min(order[ke] if ke >= 0 else np.inf, at[kc] if kc >= 0 else np.inf)
+        if not np.isfinite(first):
+            return coarse[-1], True
+        first = int(first)
+        if first == 0:
+            return coarse[0], False
+        prev = first - 1  # the configuration before the first collision, coarse or extra
+        j = np.searchsorted(at, prev)
+        return (coarse[j] if j < len(at) and at[j] == prev else extra[np.searchsorted(order, prev)]), False
 
 
 class _Tree:
