@@ -36,6 +36,15 @@ from .robot.supervisor import Limits, Supervisor
 from .runinfo import Outcome, RunInfo, StepResult, Verdict, exit_code_for
 from .runlog import RUNLOG_NAME, RunLog, utc_now
 
+def program_failure(rec: Any) -> str | None:
+    """What the actuation program says went wrong by its own sensors (gripper object detection, TCP travel), if
+    anything: ``notes["failure"]``, stored as ``program`` in run recordings and ``notes`` in simulated ones."""
+    if rec is None:
+        return None
+    notes = rec.meta.get("program") or rec.meta.get("notes") or {}
+    return notes.get("failure") or None
+
+
 UNKNOWN = None  # a component whose state can no longer be trusted (after an INCONCLUSIVE or ERROR step)
 FREE_MOTION_FORCE_N = 30.0  # contact force tolerated during free motion before it counts as a collision
 INTERRUPTED = "interrupted by the operator (Ctrl-C)"
@@ -303,13 +312,17 @@ class Sequencer:
         fig = res.evidence.get("figure")
         if fig:  # the validator names its figure inside evidence_dir; the record wants run-relative paths
             res.evidence["figure"] = f"evidence/{Path(fig).name}"
-        failure = (self._last_recording.meta.get("program") or {}).get("failure") if self._last_recording else None
-        if failure:  # the program's own sensors say the action did not happen (e.g. a grasp on nothing)
+        self._judge_verdict(res, v, comp, ct, step)
+        failure = program_failure(self._last_recording)
+        if failure and res.outcome is Outcome.FAIL:
+            res.cause = f"{res.cause}; the actuation program saw it too: {failure}"
+        elif failure:  # the program's own sensors say the action did not happen: the validator cannot pass it
+            said = f"{v.class_index}: {res.class_label}" if v.class_index is not None else "no class"
             res.outcome = Outcome.INCONCLUSIVE
             res.abstain_reason = f"actuation program: {failure}"
-            res.cause = res.abstain_reason + (f" (validator said {v.class_index}: {res.class_label}, not used)"
-                                              if v.class_index is not None else "")
-            return
+            res.cause = f"{res.abstain_reason} (validator: {said}, overruled)"
+
+    def _judge_verdict(self, res: StepResult, v: Verdict, comp: Component, ct: ComponentType, step: Step) -> None:
         if v.abstain_reason is not None or v.class_index is None:
             res.outcome = Outcome.INCONCLUSIVE
             res.abstain_reason = v.abstain_reason or "no class predicted"

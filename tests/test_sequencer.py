@@ -279,6 +279,10 @@ def test_program_reported_failure_is_never_a_pass_whatever_the_validator_says(ro
     assert res["s1"].cause.startswith("actuation program: the rocker was not where the cockpit file has it")
     assert res["s1"].state_after is None  # unknown: nothing says what the program left behind
     assert res["s2"].outcome is Outcome.PASS
+    # a validator that agrees with the program: FAIL, with both causes
+    out, _, res = run(tmp_path / "again", steps, answers={"s1": [0]})
+    assert res["s1"].outcome is Outcome.FAIL and res["s1"].class_index == 0
+    assert res["s1"].cause == "not rocked; the actuation program saw it too: the rocker was not where the cockpit file has it"
 
 
 def test_no_validator_means_inconclusive_never_pass(rocker_plugin, tmp_path):

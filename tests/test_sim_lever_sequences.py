@@ -31,10 +31,20 @@ class GroundTruthValidator:
         return {"type": "ground truth", "version": "1", "sha256": "0" * 64}
 
 
+class AlwaysPass(GroundTruthValidator):
+    """The worst validator: it passes whatever it is shown."""
+
+    def validate(self, recording, *, component, expected_class, evidence_dir):
+        return Verdict(int(expected_class), "", 1.0)
+
+
 class Oracle:
+    def __init__(self, validator=None):
+        self.validator = validator or GroundTruthValidator()
+
     @hookimpl
     def arto_validator(self, component_type, model_dir):
-        return GroundTruthValidator()
+        return self.validator
 
 
 SEQUENCES = {
@@ -74,7 +84,7 @@ def test_a_grasp_on_nothing_is_inconclusive_and_moves_nothing(component, positio
     from arto_exec.robot.sim.robot import SimRobot
 
     plugins = Plugins()
-    plugins.register(Oracle(), "ground_truth_validator")
+    plugins.register(Oracle(AlwaysPass()), "always_pass_validator")
     args = f"{{position: \"{position}\"}}" if position else "{detents: 1}"
     action = "set" if position else "rotate"
     text = (f"schema_version: 1\nid: miss\ntitle: miss\ncockpit: {COCKPIT}\nsteps:\n"

@@ -50,6 +50,7 @@ SEAT_S = 0.5  # pull ramped down over this: the lever goes into its gate at a fe
 HOLD_S = 0.2
 SEAT_TIMEOUT_S = 2.0
 SEATED_M = 0.001  # within this of its starting depth the lever is back in a gate
+SHORT_TRAVEL = 0.9  # of the travel to the target: less is a move cut short (nominal moves reach 1.00-1.01)
 TRAVEL_TOL_M = 0.0001  # stop this short of the target: under one cycle of travel at the lateral speed limit
 
 
@@ -436,5 +437,11 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
     robot.force_mode_stop()
     robot.gripper.move(0.0, 1.0, GRIP_FORCE)
     prog.finish()
-    prog.note(grasped=grasped, unlocked=unlocked, moved_m=round(moved, 5))
+    prog.note(grasped=grasped, unlocked=unlocked, moved_m=round(moved, 5), travel_m=round(abs(dx), 5))
+    # what the TCP itself says (the handle follows it within the pads' give, a few mm at most)
+    if not unlocked:
+        prog.note(failure=f"the lever did not rise clear of its gate (pulled out {1e3 * z_best:.1f} mm of "
+                          f"{1e3 * lift:.1f} mm)")
+    elif moved < SHORT_TRAVEL * abs(dx):
+        prog.note(failure=f"the lever travelled {1e3 * moved:.1f} mm of the {1e3 * abs(dx):.1f} mm to its target")
 

@@ -40,25 +40,25 @@ class Program:
     # ---- reading ---------------------------------------------------------------------------------------------
     def pos(self, s: Any = None) -> tuple[float, float, float]:
         s = self.s if s is None else s
-        p = s.tcp_pose
-        dx, dy, dz = float(p[0]) - self.p0[0], float(p[1]) - self.p0[1], float(p[2]) - self.p0[2]
+        x, y, z, _, _, _ = s.tcp_pose.tolist()
+        x0, y0, z0 = self.p0
+        dx, dy, dz = x - x0, y - y0, z - z0
         a = self._axes
         return (a[0] * dx + a[1] * dy + a[2] * dz, a[3] * dx + a[4] * dy + a[5] * dz,
                 a[6] * dx + a[7] * dy + a[8] * dz)
 
     def reaction(self, s: Any = None) -> tuple[float, float, float]:
         s = self.s if s is None else s
-        w = s.tcp_force
-        fx, fy, fz = float(w[0]), float(w[1]), float(w[2])
+        fx, fy, fz, _, _, _ = s.tcp_force.tolist()
         a = self._axes
         return (a[0] * fx + a[1] * fy + a[2] * fz, a[3] * fx + a[4] * fy + a[5] * fz,
                 a[6] * fx + a[7] * fy + a[8] * fz)
 
     def reaction_torque_z(self, s: Any = None) -> float:
         s = self.s if s is None else s
-        w = s.tcp_force
+        _, _, _, tx, ty, tz = s.tcp_force.tolist()
         a = self._axes
-        return a[6] * float(w[3]) + a[7] * float(w[4]) + a[8] * float(w[5])
+        return a[6] * tx + a[7] * ty + a[8] * tz
 
     def turned(self, s: Any = None) -> float:
         """Rotation of the tool about the component normal since the start [rad] (positive = counter-clockwise

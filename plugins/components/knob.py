@@ -170,7 +170,14 @@ class Knob(ComponentType):
         grasped = bool(robot.gripper.object_detected())
         robot.gripper.move(0.0, 1.0, GRIP_FORCE)
         prog.finish()
-        prog.note(turned_rad=round(sign * prog.turned(), 4), peak_torque_nm=round(peak, 4), grasped=grasped)
+        turned = sign * prog.turned()
+        prog.note(turned_rad=round(turned, 4), peak_torque_nm=round(peak, 4), grasped=grasped,
+                  detent_rad=round(step, 5), detents=abs(n))
+        # the wrist leads the knob (the pads twist under the detent torque): short of the middle of the last
+        # detent, the knob cannot have reached it (nominal turns stop 0.07-0.10 detent short of the full angle)
+        if turned < (abs(n) - 0.5) * step:
+            prog.note(failure=f"the tool turned {math.degrees(turned):.1f} deg of the "
+                              f"{math.degrees(abs(n) * step):.1f} deg commanded")
 
     def mechanism(self, component, rng, fault):
         return KnobMechanism(self, component, rng, fault)

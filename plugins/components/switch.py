@@ -24,7 +24,8 @@ STALL_S = 0.4
 LIFT_M = 0.004  # above the bat tip after the push
 PAST_MIDPOINT = 0.35  # how far past the over-centre point the push goes, as a share of the rest of the throw
 STOP_FORCE_RATIO = 2.5  # the bat is against its stop (or jammed): stop pushing
-CONTACT_RATIO = 0.12  # of the commanded force: the finger has reached the bat
+CONTACT_RATIO = 0.12  # of the commanded force: the finger has reached the bat ...
+CONTACT_CYCLES = 5  # ... for this many cycles in a row (F/T noise spikes reach 0.8 N in free motion)
 
 
 class Switch(PositionedType):
@@ -123,7 +124,8 @@ class Switch(PositionedType):
         push = [d * force, 0.0, 0.0, 0.0, 0.0, 0.0]
         lim = limits((PUSH_SPEED, 0.0, 0.0), selection=sel)
         x0 = prog.pos()[0]
-        x_contact = None
+        x_contact = x_first = None
+        touching = 0
         best, k_best, k_start, peak = 0.0, prog.k, prog.k, 0.0
         while (prog.k - k_start) * 0.002 < PUSH_TIMEOUT_S:
             s = prog.cycle(sel, push, lim)
@@ -132,9 +134,14 @@ class Switch(PositionedType):
             peak = max(peak, resist)
             if x_contact is None:
                 if resist > CONTACT_RATIO * force:
-                    x_contact = moved  # the bat is reached: from here on it turns with the finger
+                    touching += 1
+                    x_first = moved if touching == 1 else x_first
+                    if touching >= CONTACT_CYCLES:
+                        x_contact = x_first  # the bat is reached: from here on it turns with the finger
                 elif moved > travel + 3.0 * CLEARANCE_M + 0.01:
                     break  # nothing there
+                else:
+                    touching = 0
             elif moved - x_contact >= travel or resist > STOP_FORCE_RATIO * force:
                 break
             if moved > best + 1e-4:
@@ -145,7 +152,16 @@ class Switch(PositionedType):
         move_to(prog, {2: LIFT_M - ctx.approach.standoff}, force=MOVE_FORCE, timeout_s=2.0)
         prog.hold(50)
         prog.finish()
-        prog.note(pushed_m=round(best, 5), peak_force_n=round(peak, 3))
+        # the bat cannot have reached the target unless the finger took it past the target's over-centre point
+        to_mid = h * abs(math.tan(mid) - math.tan(ang[k0]))
+        past = None if x_contact is None else best - x_contact
+        prog.note(pushed_m=round(best, 5), peak_force_n=round(peak, 3), to_midpoint_m=round(to_mid, 5),
+                  past_contact_m=None if past is None else round(past, 5))
+        if past is None:
+            prog.note(failure="the finger never met the bat")
+        elif past < to_mid:
+            prog.note(failure=f"the push stopped {1e3 * (to_mid - past):.1f} mm short of the over-centre point "
+                              f"(peak {peak:.1f} N of {force:.1f} N commanded)")
 
     def mechanism(self, component, rng, fault):
         return SwitchMechanism(self, component, rng, fault)
