@@ -87,3 +87,12 @@ def exit_code_for(outcomes: list[Outcome], aborted: bool = False) -> int:
     if any(o is Outcome.SKIPPED for o in outcomes):
         return EXIT_ERROR  # something did not run, and not because of a FAIL: treat as aborted
     return EXIT_OK
+
+
+def program_failure(rec: Any) -> str | None:
+    """What the actuation program says went wrong by its own sensors (gripper object detection, TCP travel), if
+    anything: ``notes["failure"]``, stored as ``program`` in run recordings and ``notes`` in simulated ones."""
+    if rec is None:
+        return None
+    notes = rec.meta.get("program") or rec.meta.get("notes") or {}
+    return notes.get("failure") or None

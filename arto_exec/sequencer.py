@@ -33,17 +33,8 @@ from .procedure.model import Component, Procedure, Step
 from .recording import Recorder
 from .robot.protocol import Robot
 from .robot.supervisor import Limits, Supervisor
-from .runinfo import Outcome, RunInfo, StepResult, Verdict, exit_code_for
+from .runinfo import Outcome, RunInfo, StepResult, Verdict, exit_code_for, program_failure
 from .runlog import RUNLOG_NAME, RunLog, utc_now
-
-def program_failure(rec: Any) -> str | None:
-    """What the actuation program says went wrong by its own sensors (gripper object detection, TCP travel), if
-    anything: ``notes["failure"]``, stored as ``program`` in run recordings and ``notes`` in simulated ones."""
-    if rec is None:
-        return None
-    notes = rec.meta.get("program") or rec.meta.get("notes") or {}
-    return notes.get("failure") or None
-
 
 UNKNOWN = None  # a component whose state can no longer be trusted (after an INCONCLUSIVE or ERROR step)
 FREE_MOTION_FORCE_N = 30.0  # contact force tolerated during free motion before it counts as a collision

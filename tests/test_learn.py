@@ -196,3 +196,20 @@ def test_training_skips_unusable_recordings_and_counts_them():
                      overrides={"training": {"epochs": 2, "patience": 2}})
     assert model.extra["training"]["unusable_skipped"] == 1
     assert sum(model.extra["training"]["split"].values()) == 30
+
+
+def test_program_evidence_turns_claimed_passes_of_flagged_recordings_into_abstentions():
+    from arto_exec.learn.cli import with_program_evidence
+
+    def rec(failure):
+        r = _sim_meta("toggle", {}, "A", {}, 0)
+        r.meta["notes"] = {"failure": failure} if failure else {}
+        return r
+
+    recs = [rec("push stopped short"), rec(None), rec("push stopped short"), rec("push stopped short")]
+    y = np.array([0, 0, 0, 1])  # the last one succeeded although the program flagged it
+    pred = np.array([1, 1, 0, 1])  # a false pass the program catches, one it cannot, a correct FAIL, a pass
+    out = with_program_evidence(recs, y, pred, np.array([1, 1, 1, 1]))
+    assert out["flagged"] == 3 and out["flagged_successes"] == 1
+    assert out["false_pass_count"] == 1  # only the unflagged one is left
+    assert out["inconclusive_rate"] == 0.5

@@ -149,15 +149,34 @@ def evaluate_folder(validator: Any, items: list[tuple[Path, Recording]], ctype: 
     pred = np.array([a.predicted for a in res])
     raw = np.array([a.raw for a in res])
     n_classes = max(validator.model.classes) + 1
-    out = evaluation(y, pred, raw, resolve_commanded(cmd, y, raw, success), n_classes)
+    commanded = resolve_commanded(cmd, y, raw, success)
+    out = evaluation(y, pred, raw, commanded, n_classes)
     reasons: dict[str, int] = {}
     for a in res:
         if a.reason:
             key = a.reason.split(":")[0] if a.reason.startswith("out of") else a.reason.split(" ")[0]
             reasons[key] = reasons.get(key, 0) + 1
     out["abstentions_by_reason"] = reasons
+    out["with_program_evidence"] = with_program_evidence(recs, y, pred, commanded)
     out["model"] = validator.provenance()
     return out
+
+
+def with_program_evidence(recs: list[Recording], y: np.ndarray, pred: np.ndarray, commanded: np.ndarray
+                          ) -> dict[str, Any]:
+    """The verdicts as ``arto-exec run`` gives them: a recording whose actuation program reported a failure by its
+    own sensors (``notes.failure``) is never passed (the sequencer's rule). ``flagged_successes``: recordings the
+    program flagged although the action succeeded (they become INCONCLUSIVE at run time)."""
+    from ..runinfo import program_failure
+    from .metrics import ABSTAIN, false_passes
+
+    flagged = np.array([program_failure(r) is not None for r in recs], dtype=bool)
+    final = np.where(flagged & ((pred == commanded) | (pred == ABSTAIN)), ABSTAIN, pred)
+    fp, at_risk = false_passes(y, final, commanded)
+    n = len(y)
+    return {"flagged": int(flagged.sum()), "flagged_successes": int(np.sum(flagged & (y == commanded))),
+            "false_pass_rate": fp / at_risk if at_risk else 0.0, "false_pass_count": fp,
+            "inconclusive_rate": float(np.mean(final == ABSTAIN)) if n else 0.0}
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -186,6 +205,7 @@ def read_recording(path: Path) -> Recording:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from ..runinfo import program_failure
     from .dataset import commanded_class
     from .policy import UNKNOWN_COMMAND
 
@@ -209,10 +229,14 @@ def cmd_validate(args: argparse.Namespace) -> int:
             outcome = Outcome.PASS if verdict.class_index in success else Outcome.FAIL
         else:
             outcome = Outcome.PASS if verdict.class_index == expected else Outcome.FAIL
+        failure = program_failure(rec)
+        reason = verdict.abstain_reason
+        if failure and outcome is not Outcome.FAIL:  # as in a run: the program's own evidence is never passed
+            outcome, reason = Outcome.INCONCLUSIVE, f"actuation program: {failure}"
         rows.append({"file": str(p), "class_index": verdict.class_index, "class_label": verdict.class_label,
                      "outcome": outcome.value, "confidence": verdict.confidence,
                      "expected_class": None if expected == UNKNOWN_COMMAND else expected,
-                     "label": rec.label, "abstain_reason": verdict.abstain_reason,
+                     "label": rec.label, "abstain_reason": reason, "program_failure": failure,
                      "network_class": verdict.evidence.get("network_class"),
                      "figure": verdict.evidence.get("figure"),
                      "plausibility": verdict.evidence.get("plausibility")})

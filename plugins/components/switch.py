@@ -174,7 +174,11 @@ class Switch(PositionedType):
         n = 3 if (target_class == 2 or rng.random() < 0.4) else 2
         names = ["A", "B", "C"][:n]
         throw = float(rng.uniform(2.5, 10.0))
-        command = throw * float(rng.uniform(1.8, 2.5))
+        # mostly the usual 1.8-2.5x margin; one in six near the margin a long tilted bat needs (force mode settles
+        # at ~0.8 of its command, the finger pushes below the tip): some of these nominal pushes stall before the
+        # over-centre point, the hard failures a validator must see to learn (the label is what the bat did)
+        marginal = bool(rng.random() < 1.0 / 6.0)
+        command = throw * float(rng.uniform(1.3, 1.8) if marginal else rng.uniform(1.8, 2.5))
         params = {"positions": names, "throw_force_n": throw, "throw_angle_deg": float(rng.uniform(20.0, 30.0)),
                   "bat_length_m": float(rng.uniform(0.012, 0.025)), "command_force_n": command}
         if n == 3 and target_class == 2:
