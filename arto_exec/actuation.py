@@ -49,17 +49,18 @@ class ActuationContext:
 
     def cycle(self) -> RobotState:
         """End this 2 ms period (the command of this cycle is already sent), read, record, supervise."""
-        if len(self.recorder) >= self.max_cycles:
+        recorder, robot = self.recorder, self.robot
+        if len(recorder) >= self.max_cycles:
             raise RobotFault(f"actuation of {self.component.id} did not finish within {MAX_ACTION_S:g} s",
                              code="timeout")
         # The next period starts as soon as this one is read, so the program's own computing time lies inside
         # the period instead of stretching it (ur_rtde initPeriod/waitPeriod semantics).
-        t0 = self._t0 if self._t0 is not None else self.robot.init_period()
-        self.robot.wait_period(t0)
-        s = self.robot.state()
-        self.recorder.add(s.t, s.tcp_pose, s.tcp_force, s.q)  # first: a faulty sample is evidence too
+        t0 = self._t0
+        robot.wait_period(robot.init_period() if t0 is None else t0)
+        s = robot.state()
+        recorder.add(s.t, s.tcp_pose, s.tcp_force, s.q)  # first: a faulty sample is evidence too
         self.last = s
-        self._t0 = self.robot.init_period()
+        self._t0 = robot.init_period()
         self.supervisor.check(s)
         return s
 

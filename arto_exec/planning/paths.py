@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any, Callable
 
 import numpy as np
 
@@ -24,6 +25,10 @@ RES_SLACK = 0.95
 RRT_STEP_RAD = 0.4  # longest tree edge (largest joint change)
 RRT_MAX_NODES = 4000
 SHORTCUT_TRIES = 24
+TIGHTEN_ROUNDS = 3
+TIGHTEN_STEPS = 3
+TIGHTEN_MIN_GAIN = 0.002
+QUICK_CHECKS = 16  # coarse configurations tried before a straight move is timed
 
 
 def _subdivide(s0: np.ndarray, parts: np.ndarray) -> np.ndarray:
@@ -105,10 +110,14 @@ class EdgeChecker:
     Coarse to fine: the configurations 1 deg apart along the edge are checked first (they need no kinematics,
     and most blocked edges are found among them), then the ones the displacement bound adds between them; both
     sets together are ``edge_configurations``.
+
+    ``lazy``: only the coarse configurations are checked. The search uses that as a filter; what it finds is
+    checked at the full resolution afterwards (``find_path``), so nothing lazy is ever streamed.
     """
 
     world: CollisionWorld
     checker: Checker
+    lazy: bool = False
     edges: int = 0
     configurations: int = 0
 
@@ -126,13 +135,14 @@ class EdgeChecker:
         fine = qa + _subdivide(s0, parts)[:, None] * (qb - qa)
         return np.delete(fine, at, axis=0), at
 
-    def quickly_blocked(self, qa: np.ndarray, qb: np.ndarray, n: int = 16) -> bool:
-        """Whether one of the first ``n`` coarse configurations in bisection order collides: a cheap test that
-        finds most blocked edges, before the exact check of a whole edge or trajectory."""
-        s0, coarse = self._coarse(qa, qb)
-        k = self.checker.first_collision(coarse[bisection_order(len(coarse))[:n]])
-        self.configurations += min(n, len(coarse)) if k < 0 else k + 1
-        return k >= 0
+    def quick_hit(self, qa: np.ndarray, qb: np.ndarray, n: int = QUICK_CHECKS) -> np.ndarray | None:
+        """A colliding configuration among the first ``n`` coarse ones in bisection order, or None: a cheap test
+        that finds most blocked edges before the exact check of a whole edge or trajectory."""
+        _, coarse = self._coarse(qa, qb)
+        Q = coarse[bisection_order(len(coarse))[:n]]
+        k = self.checker.first_collision(Q)
+        self.configurations += len(Q) if k < 0 else k + 1
+        return None if k < 0 else Q[k]
 
     def free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
         """Whether the whole edge is free (each set checked in bisection order: a blocked edge is found early)."""
@@ -143,6 +153,8 @@ class EdgeChecker:
             self.configurations += k + 1
             return False
         self.configurations += len(coarse)
+        if self.lazy:
+            return True
         extra, _ = self._fine(qa, qb, s0, coarse)
         k = self.checker.first_collision(extra[bisection_order(len(extra))])
         self.configurations += len(extra) if k < 0 else k + 1
@@ -158,6 +170,8 @@ class EdgeChecker:
         self.configurations += m
         if m < 2:
             return coarse[0], False
+        if self.lazy:
+            return coarse[m - 1 if kc < 0 else m - 2], kc < 0
         extra, at = self._fine(qa, qb, s0[:m], coarse[:m])
         ke = self.checker.first_collision(extra)
         self.configurations += len(extra) if ke < 0 else ke + 1
@@ -255,12 +269,44 @@ def _skip_vertices(edges: EdgeChecker, path: list[np.ndarray]) -> list[np.ndarra
     return out
 
 
+def _tighten(edges: EdgeChecker, path: list[np.ndarray], rounds: int, steps: int) -> list[np.ndarray]:
+    """Pull every via point towards the chord between its neighbours, as far as both its edges stay free.
+
+    The target is the via point's projection on the chord; the largest free fraction of the way there is found by
+    bisection (``steps`` halvings). Any point of the chord gives a sum of the two edge lengths no longer than the
+    via point's (the sum is convex and equals the chord on it), so no accepted move lengthens the path. Stops
+    after ``rounds`` passes or a pass that gains less than TIGHTEN_MIN_GAIN of the length.
+    """
+    path = list(path)
+    for _ in range(rounds):
+        before = path_length(np.array(path))
+        for i in range(1, len(path) - 1):
+            a, v, b = path[i - 1], path[i], path[i + 1]
+            ab = b - a
+            u = float(np.clip((v - a) @ ab / max(ab @ ab, 1e-15), 0.0, 1.0))
+            target = a + u * ab
+            lo, hi = 0.0, 1.0
+            for _ in range(steps):
+                t = (lo + hi) / 2
+                q = v + t * (target - v)
+                if edges.free(a, q) and edges.free(q, b):
+                    lo = t
+                else:
+                    hi = t
+            if lo > 0.0:
+                path[i] = v + lo * (target - v)
+        if before - path_length(np.array(path)) < TIGHTEN_MIN_GAIN * before:
+            break
+    return path
+
+
 def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generator,
-             tries: int = SHORTCUT_TRIES) -> list[np.ndarray]:
-    """Vertex skipping, random shortcuts between points on the path, then vertex skipping again (every waypoint
-    is a stop of the rest-to-rest timing, so the last pass also removes the ones the random cuts left behind)."""
+             tries: int | None = None) -> list[np.ndarray]:
+    """Vertex skipping, random shortcuts between points on the path, vertex skipping again (every waypoint is a
+    stop of the rest-to-rest timing, so this pass also removes the ones the random cuts left behind), then the via
+    points pulled taut. No step lengthens the path or adds a waypoint to the skipped path."""
     path = _skip_vertices(edges, [np.asarray(q, float) for q in path])
-    for _ in range(tries):
+    for _ in range(SHORTCUT_TRIES if tries is None else tries):
         if len(path) < 3:
             break
         seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
@@ -274,7 +320,46 @@ def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generato
         qv = path[kv] + (path[kv + 1] - path[kv]) * ((v - cum[kv]) / max(seg[kv], 1e-15))
         if edges.free(qu, qv):
             path = path[: ku + 1] + [qu, qv] + path[kv + 1:]
-    return _skip_vertices(edges, path)
+    path = _skip_vertices(edges, path)
+    return _tighten(edges, path, TIGHTEN_ROUNDS, TIGHTEN_STEPS)
+
+
+@dataclass
+class Search:
+    """What ``find_path`` did: the edge checks of the lazy search and, if it had to, of the full one."""
+
+    lazy: EdgeChecker
+    full: EdgeChecker | None = None  # set when the lazy path failed its full-resolution check
+
+    @property
+    def configurations(self) -> int:
+        return self.lazy.configurations + (self.full.configurations if self.full else 0)
+
+
+def find_path(world: CollisionWorld, checker: Checker, qa: np.ndarray, qb: np.ndarray, lo: np.ndarray,
+              hi: np.ndarray, rng: np.random.Generator, accept: Callable[[list[np.ndarray]], Any] | None = None,
+              ) -> tuple[list[np.ndarray] | None, Any, Search]:
+    """RRT-Connect + shortcut with lazy edge checks (1 deg only), then the path checked at the full resolution by
+    ``accept`` (a result, or None when it collides; default: every edge with ``EdgeChecker.free``). When that
+    fails, RRT-Connect + shortcut again with full edge checks, from the generator's state (deterministic).
+
+    Returns (path, what accept returned, Search); path None when RRT-Connect gives up (the lazy search gives up
+    only where the full one would: its checks are a subset).
+    """
+    full = EdgeChecker(world, checker)
+    accept = accept or (lambda p: p if all(full.free(a, b) for a, b in zip(p[:-1], p[1:])) else None)
+    search = Search(EdgeChecker(world, checker, lazy=True))
+    for edges in (search.lazy, full):
+        if edges is full:
+            search.full = full
+        found = rrt_connect(edges, qa, qb, lo, hi, rng)
+        if found is None:
+            return None, None, search
+        path = shortcut(edges, found, rng)
+        result = accept(path)
+        if result is not None:
+            return path, result, search
+    return path, None, search
 
 
 def path_length(path: np.ndarray) -> float:

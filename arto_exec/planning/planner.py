@@ -75,6 +75,12 @@ class Planner:
 
         With ``use_planner`` False a blocked straight segment raises PlanningError with code "straight_blocked".
         """
+        return self._move(q_start, q_goal, states, rng=rng, use_planner=use_planner)
+
+    def _move(self, q_start, q_goal, states: Mapping[str, Any], *, rng: np.random.Generator | int | None = None,
+              use_planner: bool = True, name_blocked: bool = True) -> Trajectory:
+        """``move``; ``name_blocked`` False skips naming the body of a blocked straight segment (the approach
+        discards that error and tries the next solution)."""
         t0 = time.perf_counter()
         qa, qb = np.asarray(q_start, float), np.asarray(q_goal, float)
         self._check_limits(qb, "the goal configuration")
@@ -86,21 +92,26 @@ class Planner:
         if np.max(np.abs(qb - qa)) < 1e-12:
             c = checker.clearance(qa[None])
             return Trajectory.stationary(qa, c.distance_m, (c.part, c.body), _ms(t0))
-        samples = time_path(np.array([qa, qb]), self.limits, self.q_min, self.q_max, JOINT_NAMES)
-        sel = sample_selection(world, samples.q, checker.resolution_m)
-        hit = _first_hit(checker, samples.q[sel])
-        used_planner = hit is not None
+        edges = EdgeChecker(world, checker)
+        q_hit = edges.quick_hit(qa, qb)  # most blocked segments are found here, before any timing
+        if q_hit is None:
+            samples = time_path(np.array([qa, qb]), self.limits, self.q_min, self.q_max, JOINT_NAMES)
+            sel = sample_selection(world, samples.q, checker.resolution_m)
+            hit = _first_hit(checker, samples.q[sel])
+            q_hit = None if hit is None else samples.q[sel][hit]
+        used_planner = q_hit is not None
         path = np.array([qa, qb])
         if used_planner and not use_planner:
-            raise _collision(checker, samples.q[sel][hit], "on the straight joint path", code="straight_blocked")
+            if not name_blocked:
+                raise PlanningError("the straight joint path is blocked", code="straight_blocked")
+            raise _collision(checker, q_hit, "on the straight joint path", code="straight_blocked")
         if used_planner:
             gen = self._rng(rng)
-            edges = EdgeChecker(world, checker)
             lo = np.maximum(self.q_min, np.minimum(qa, qb) - SAMPLING_BOX_RAD)
             hi = np.minimum(self.q_max, np.maximum(qa, qb) + SAMPLING_BOX_RAD)
             found = rrt_connect(edges, qa, qb, lo, hi, gen)
             if found is None:
-                blocked = checker.collisions_at(samples.q[sel][hit])
+                blocked = checker.collisions_at(q_hit)
                 body = blocked[0][1] if blocked else "the cockpit"
                 raise PlanningError(f"collision with {body}: the straight path is blocked and RRT-Connect found no "
                                     f"collision-free path", code="collision")
@@ -259,7 +270,7 @@ class Planner:
         for use_planner, pool in ((False, clear), (True, blocked)):
             for q_pre in pool[: len(pool) if not use_planner else APPROACH_CANDIDATES]:
                 try:
-                    move = self.move(q_start, q_pre, states, rng=rng, use_planner=use_planner)
+                    move = self._move(q_start, q_pre, states, rng=rng, use_planner=use_planner, name_blocked=False)
                     entry = self.line(q_pre, p_so, R, states, target=component.id,
                                       what=f"the entry line to {component.id}")
                 except PlanningError as exc:

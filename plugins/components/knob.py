@@ -189,7 +189,10 @@ class Knob(ComponentType):
         """A randomised rotary selector (MIL-STD-1472: 0.1-0.7 N m detents; 8-45 deg spacing)."""
         endless = bool(rng.random() < 0.5)
         # fine detents make the pads' twist as large as a detent: the overturn conditions are drawn on coarser ones
-        step_deg = float(rng.uniform(20.0 if fault in ("overturn_1_2", "overturn_2_3") else 8.0, 45.0))
+        # log-uniform: as many fine (8-15 deg, the FCU's) as coarse selectors, where a turn by n or n + 1/2 detents
+        # differs least
+        lo = 20.0 if fault in ("overturn_1_2", "overturn_2_3") else 8.0
+        step_deg = float(math.exp(rng.uniform(math.log(lo), math.log(45.0))))
         count = int(round(360.0 / step_deg)) if endless else int(rng.integers(4, 12))
         if endless:
             step_deg = 360.0 / count

@@ -24,6 +24,10 @@ QD_LIMIT = float(np.min(QD_MAX))  # the UR5e limits are the same on every joint 
 JINV_REFRESH = 16  # cycles between Jacobian inversions (the arm moves < 0.2 mrad meanwhile)
 DLS_LAMBDA = 1e-3  # damped least squares near singularities
 _DLS = DLS_LAMBDA**2 * np.eye(6)
+# joint placements, then the one frame the simulator needs: cheaper than framesForwardKinematics + data.oMf[fid]
+_fk = pin.forwardKinematics
+_frame = pin.updateFramePlacement
+_log3 = pin.log3
 
 
 class Arm:
@@ -46,10 +50,13 @@ class Arm:
     # ---- kinematics ------------------------------------------------------------------------------------------
     def update(self) -> None:
         """Forward kinematics of the current q (pose of the TCP)."""
-        pin.framesForwardKinematics(self.model, self.data, self.q)
-        h = self.data.oMf[self.fid].homogeneous.reshape(-1).tolist()
-        self.pl = (h[3], h[7], h[11])
-        self.Rl = (h[0], h[1], h[2], h[4], h[5], h[6], h[8], h[9], h[10])
+        _fk(self.model, self.data, self.q)
+        M = _frame(self.model, self.data, self.fid)
+        x, y, z = M.translation.tolist()
+        self.pl = (x, y, z)
+        R = self._rot = M.rotation
+        (r0, r1, r2), (r3, r4, r5), (r6, r7, r8) = R.tolist()
+        self.Rl = (r0, r1, r2, r3, r4, r5, r6, r7, r8)
 
     @property
     def p(self) -> np.ndarray:
@@ -61,7 +68,9 @@ class Arm:
 
     def pose(self) -> list[float]:
         """[x, y, z, rx, ry, rz] (rotation vector with angle in [0, pi], as the UR reports it)."""
-        return [*self.pl, *pin.log3(self.data.oMf[self.fid].rotation).tolist()]
+        rx, ry, rz = _log3(self._rot).tolist()
+        x, y, z = self.pl
+        return [x, y, z, rx, ry, rz]
 
     def _refresh_jinv(self) -> None:
         J = pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
@@ -79,16 +88,16 @@ class Arm:
         if peak > 1.0:
             qd /= peak
         self.qd = qd
-        q = self.q = self.q + qd * dt  # a new array: states handed out keep theirs
-        pin.framesForwardKinematics(self.model, self.data, q)
-        h = self.data.oMf[self.fid].homogeneous.reshape(-1).tolist()
-        self.pl = (h[3], h[7], h[11])
-        self.Rl = (h[0], h[1], h[2], h[4], h[5], h[6], h[8], h[9], h[10])
+        self.q = self.q + qd * dt  # a new array: states handed out keep theirs
+        self.update()
 
     def step_twist(self, twist_cmd, dt: float) -> None:
         """Follow a commanded TCP twist [v, w] (base frame, about the TCP), 6 floats."""
         a = dt / (TWIST_LAG_S + dt)
-        tw = self._tw = [t + (c - t) * a for t, c in zip(self._tw, twist_cmd)]
+        t0, t1, t2, t3, t4, t5 = self._tw
+        c0, c1, c2, c3, c4, c5 = twist_cmd
+        tw = self._tw = [t0 + (c0 - t0) * a, t1 + (c1 - t1) * a, t2 + (c2 - t2) * a,
+                         t3 + (c3 - t3) * a, t4 + (c4 - t4) * a, t5 + (c5 - t5) * a]
         if self._jinv_age >= JINV_REFRESH:
             self._refresh_jinv()
         self._jinv_age += 1

@@ -127,66 +127,107 @@ class ForceMode:
 
     # ---- the control law -------------------------------------------------------------------------------------
     def twist(self, p: tuple, w_true, dt: float) -> tuple:
-        """Commanded TCP twist (base frame) for this cycle, from the wrench measured ``delay`` cycles ago."""
+        """Commanded TCP twist (base frame) for this cycle, from the wrench measured ``delay`` cycles ago.
+
+        Written out per axis (no loops, no numpy): it runs every 2 ms cycle, and 6-vectors cost more in numpy."""
         delay = self._delay
-        quiet = not (w_true[0] or w_true[1] or w_true[2] or w_true[3] or w_true[4] or w_true[5])
+        w0, w1, w2, w3, w4, w5 = w_true
+        quiet = not (w0 or w1 or w2 or w3 or w4 or w5)
         if quiet and self._settled:
             fx = fy = fz = tx = ty = tz = 0.0  # nothing touched for a while: the estimate has decayed to zero
             delay.append(ZERO6)
         else:
-            g, eo = self.estimate_gain, self.estimate_offset
-            delay.append([w * g + o for w, o in zip(w_true, eo)])
+            g = self.estimate_gain
+            o0, o1, o2, o3, o4, o5 = self.estimate_offset
+            delay.append((w0 * g + o0, w1 * g + o1, w2 * g + o2, w3 * g + o3, w4 * g + o4, w5 * g + o5))
             a = dt / (self.estimate_lag_s + dt)
             af = dt / (ESTIMATE_FAST_S + dt)
-            est, fast = self._est, self._est_fast
-            for i, w in enumerate(delay[0]):
-                est[i] += (w - est[i]) * a
-                fast[i] += (w - fast[i]) * af
+            d0, d1, d2, d3, d4, d5 = delay[0]
+            e0, e1, e2, e3, e4, e5 = self._est
+            f0, f1, f2, f3, f4, f5 = self._est_fast
+            est = [e0 + (d0 - e0) * a, e1 + (d1 - e1) * a, e2 + (d2 - e2) * a,
+                   e3 + (d3 - e3) * a, e4 + (d4 - e4) * a, e5 + (d5 - e5) * a]
+            fast = [f0 + (d0 - f0) * af, f1 + (d1 - f1) * af, f2 + (d2 - f2) * af,
+                    f3 + (d3 - f3) * af, f4 + (d4 - f4) * af, f5 + (d5 - f5) * af]
             sh = self.fast_share
-            fx, fy, fz, tx, ty, tz = [sh * f + (1.0 - sh) * e for f, e in zip(fast, est)]
+            se = 1.0 - sh
+            e0, e1, e2, e3, e4, e5 = est
+            f0, f1, f2, f3, f4, f5 = fast
+            fx, fy, fz = sh * f0 + se * e0, sh * f1 + se * e1, sh * f2 + se * e2
+            tx, ty, tz = sh * f3 + se * e3, sh * f4 + se * e4, sh * f5 + se * e5
             self._settled = quiet and max(map(abs, est)) < 1e-6 and max(map(abs, fast)) < 1e-6
             if self._settled:
-                self._est = [0.0] * 6
-                self._est_fast = [0.0] * 6
-        R = self._R
+                est = [0.0] * 6
+                fast = [0.0] * 6
+            self._est, self._est_fast = est, fast
+        R0, R1, R2, R3, R4, R5, R6, R7, R8 = self._R
         ox, oy, oz = self._o
         px, py, pz = p
         dx, dy, dz = px - ox, py - oy, pz - oz
         sel, wr, lim = self._cmd
-        # task-frame coordinates (R^T * base); the applied wrench is minus the reaction the sensor reports
-        x = (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz, R[2] * dx + R[5] * dy + R[8] * dz)
-        app = [-(R[0] * fx + R[3] * fy + R[6] * fz), -(R[1] * fx + R[4] * fy + R[7] * fz),
-               -(R[2] * fx + R[5] * fy + R[8] * fz), 0.0, 0.0, 0.0]
-        if sel[3] or sel[4] or sel[5]:
+        s0, s1, s2, s3, s4, s5 = sel
+        if sel != self._eff_sel:
+            # the axes that turn non-compliant hold where they are now (task-frame coordinates, R^T * base)
+            self._ref = [R0 * dx + R3 * dy + R6 * dz, R1 * dx + R4 * dy + R7 * dz, R2 * dx + R5 * dy + R8 * dz]
+            self._eff_sel = sel
+        if self._latency_left > 0.0:
+            self._latency_left -= dt
+            self._v = [0.0] * 6
+            return ZERO6
+        v0, v1, v2, v3, v4, v5 = self._v
+        den = 1.0 + dt * damping_rate(self.damping)
+        # the applied wrench is minus the reaction the sensor reports (task-frame axes)
+        if s0 or s1 or s2:
+            kf = self._kf * self.gain_scaling * dt
+            if s0:
+                vi = (v0 + kf * (wr[0] + (R0 * fx + R3 * fy + R6 * fz))) / den
+                li = abs(lim[0])
+                v0 = li if vi > li else (-li if vi < -li else vi)
+            if s1:
+                vi = (v1 + kf * (wr[1] + (R1 * fx + R4 * fy + R7 * fz))) / den
+                li = abs(lim[1])
+                v1 = li if vi > li else (-li if vi < -li else vi)
+            if s2:
+                vi = (v2 + kf * (wr[2] + (R2 * fx + R5 * fy + R8 * fz))) / den
+                li = abs(lim[2])
+                v2 = li if vi > li else (-li if vi < -li else vi)
+        if not (s0 and s1 and s2):
+            r0, r1, r2 = self._ref
+            if not s0:
+                v0 = HOLD_GAIN * (r0 - (R0 * dx + R3 * dy + R6 * dz))
+            if not s1:
+                v1 = HOLD_GAIN * (r1 - (R1 * dx + R4 * dy + R7 * dz))
+            if not s2:
+                v2 = HOLD_GAIN * (r2 - (R2 * dx + R5 * dy + R8 * dz))
+        if s3 or s4 or s5:
             # torque about the task origin: T + (p - o) x F
             tx += dy * fz - dz * fy
             ty += dz * fx - dx * fz
             tz += dx * fy - dy * fx
-            app[3] = -(R[0] * tx + R[3] * ty + R[6] * tz)
-            app[4] = -(R[1] * tx + R[4] * ty + R[7] * tz)
-            app[5] = -(R[2] * tx + R[5] * ty + R[8] * tz)
-        if sel != self._eff_sel:
-            self._ref = list(x)  # the axes that turn non-compliant hold where they are now
-            self._eff_sel = sel
-        den = 1.0 + dt * damping_rate(self.damping)
-        kf = self._kf * self.gain_scaling * dt
-        kt = self._kt * self.gain_scaling * dt
-        v = self._v
-        ref = self._ref
-        for i in range(6):
-            if sel[i]:
-                vi = (v[i] + (kf if i < 3 else kt) * (wr[i] - app[i])) / den
-                li = abs(lim[i])
-                v[i] = li if vi > li else (-li if vi < -li else vi)
+            kt = self._kt * self.gain_scaling * dt
+            if s3:
+                vi = (v3 + kt * (wr[3] + (R0 * tx + R3 * ty + R6 * tz))) / den
+                li = abs(lim[3])
+                v3 = li if vi > li else (-li if vi < -li else vi)
             else:
-                v[i] = HOLD_GAIN * (ref[i] - x[i]) if i < 3 else 0.0
-        if self._latency_left > 0.0:
-            self._latency_left -= dt
-            v[:] = ZERO6
-        vx, vy, vz, wx, wy, wz = v
-        return (R[0] * vx + R[1] * vy + R[2] * vz, R[3] * vx + R[4] * vy + R[5] * vz,
-                R[6] * vx + R[7] * vy + R[8] * vz, R[0] * wx + R[1] * wy + R[2] * wz,
-                R[3] * wx + R[4] * wy + R[5] * wz, R[6] * wx + R[7] * wy + R[8] * wz)
+                v3 = 0.0
+            if s4:
+                vi = (v4 + kt * (wr[4] + (R1 * tx + R4 * ty + R7 * tz))) / den
+                li = abs(lim[4])
+                v4 = li if vi > li else (-li if vi < -li else vi)
+            else:
+                v4 = 0.0
+            if s5:
+                vi = (v5 + kt * (wr[5] + (R2 * tx + R5 * ty + R8 * tz))) / den
+                li = abs(lim[5])
+                v5 = li if vi > li else (-li if vi < -li else vi)
+            else:
+                v5 = 0.0
+        else:
+            v3 = v4 = v5 = 0.0
+        self._v = [v0, v1, v2, v3, v4, v5]
+        return (R0 * v0 + R1 * v1 + R2 * v2, R3 * v0 + R4 * v1 + R5 * v2, R6 * v0 + R7 * v1 + R8 * v2,
+                R0 * v3 + R1 * v4 + R2 * v5, R3 * v3 + R4 * v4 + R5 * v5, R6 * v3 + R7 * v4 + R8 * v5)
 
     def describe(self) -> dict:
         return {"delay_cycles": self.delay_cycles, "estimate_gain": self.estimate_gain,

@@ -7,6 +7,7 @@ returns at once. Sim-only extras the sequencer uses when present: ``set_fault`` 
 
 from __future__ import annotations
 
+from math import dist
 from typing import Any, Sequence
 
 import numpy as np
@@ -20,6 +21,7 @@ from .mechanism import GRIPPER_FORCE_N, GRIPPER_SPEED_M_S, GRIPPER_STROKE_M, Mec
 from .sensor import Clock, FTSensor
 
 ZERO_WRENCH = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+_READY_MODES = (SAFETY_NORMAL, SAFETY_REDUCED)
 BROAD_PHASE_CYCLES = 10  # how often the set of mechanisms near the tool is recomputed
 GRIPPER_SQUEEZE = 0.01  # fraction of the stroke the pads compress past first contact
 GRIPPER_MOVE_TIMEOUT_S = 3.0
@@ -130,8 +132,8 @@ class SimRobot:
         self.mechanisms: dict[str, Mechanism] = {}
         for c, s in zip(components, s_mech.spawn(len(components))):
             self.mechanisms[c.id] = types[c.type].mechanism(c, np.random.default_rng(s), None)
-        self._origins = np.array([m.o for m in self.mechanisms.values()]) if self.mechanisms else np.zeros((0, 3))
-        self._reach = np.array([m.reach_m for m in self.mechanisms.values()])
+        self._origins = [tuple(float(v) for v in m.o) for m in self.mechanisms.values()]
+        self._reach = [float(m.reach_m) for m in self.mechanisms.values()]
         self._mech_list = list(self.mechanisms.values())
         self._near: list[Mechanism] = []
         self._broad_age = BROAD_PHASE_CYCLES
@@ -192,21 +194,23 @@ class SimRobot:
     def _advance(self) -> None:
         dt, repeat = self.clock.next()
         self._dts.append(dt)
-        self.t += dt
+        t = self.t = self.t + dt
         self.cycles += 1
         arm = self.arm
-        if self.mode == "force":
+        mode = self.mode
+        if mode == "force":
             arm.step_twist(self.fm.twist(arm.pl, self._w_true, dt), dt)
             if self.robot_fault is not None:
                 self.robot_fault.tick(self)
-        elif self.mode == "servo":
+        elif mode == "servo":
             q, la, gain = self._servo
             arm.step_servo(q, la, gain, dt)
         else:
             arm.step_stop(dt)
         tool = self.tool
-        tool.p, tool.R, tool.dt, tool.t = arm.pl, arm.Rl, dt, self.t
-        near = self._nearby()
+        tool.p, tool.R, tool.dt, tool.t = arm.pl, arm.Rl, dt, t
+        self._broad_age += 1
+        near = self._nearby() if self._broad_age >= BROAD_PHASE_CYCLES else self._near
         gripper = self.gripper
         if gripper.target != gripper.pos or gripper.blocked_at is not None:
             width = None
@@ -227,24 +231,19 @@ class SimRobot:
                 gripper.release_now()
         self._w_true = w
         if repeat and self._state is not None:
-            self._state = RobotState(t=self.t, q=self._state.q, qd=self._state.qd, tcp_pose=self._state.tcp_pose,
-                                     tcp_force=self._state.tcp_force, safety_mode=self.safety_mode,
-                                     program_running=self.program_running, connected=self.connected,
-                                     gripper_position=self.gripper.pos)
+            s = self._state
+            self._state = RobotState(t, s.q, s.qd, s.tcp_pose, s.tcp_force, self.safety_mode, self.program_running,
+                                     self.connected, gripper.pos)
             return
         self._reported = self.sensor.read(w, dt)
         self._pose = arm.pose()
         self._state = None
 
     def _nearby(self) -> list[Mechanism]:
-        self._broad_age += 1
-        if self._broad_age >= BROAD_PHASE_CYCLES:
-            self._broad_age = 0
-            if len(self._mech_list) == 0:
-                self._near = []
-            else:
-                d = np.linalg.norm(self._origins - np.array(self.arm.pl), axis=1)
-                self._near = [m for m, di, ri in zip(self._mech_list, d, self._reach) if di < ri or m.awake]
+        """The mechanisms the tool may touch (recomputed every ``BROAD_PHASE_CYCLES``)."""
+        self._broad_age = 0
+        p = self.arm.pl
+        self._near = [m for m, o, r in zip(self._mech_list, self._origins, self._reach) if m.awake or dist(o, p) < r]
         return self._near
 
     def _run_unrecorded(self, done, timeout_s: float) -> None:
@@ -284,7 +283,7 @@ class SimRobot:
                    frame_type: int, limits: Sequence[float]) -> None:
         if frame_type != FORCE_MODE_FRAME_AS_GIVEN:
             raise ValueError(f"the simulator models force-mode type {FORCE_MODE_FRAME_AS_GIVEN} (frame as given) only")
-        if self._halted():
+        if not (self.connected and self.program_running and self.safety_mode in _READY_MODES):  # _halted(), inline
             return
         self.fm.command(task_frame, selection, wrench, limits)
         self.mode = "force"
@@ -318,7 +317,7 @@ class SimRobot:
         self.mode = "idle"
 
     def ready(self) -> bool:
-        return self.connected and self.program_running and self.safety_mode in (SAFETY_NORMAL, SAFETY_REDUCED)
+        return self.connected and self.program_running and self.safety_mode in _READY_MODES
 
     def _halted(self) -> bool:
         return not self.ready()

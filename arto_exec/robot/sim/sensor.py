@@ -58,6 +58,8 @@ CLIP_FACTOR = 2.0
 CROSSTALK_ARM_M = (0.004, 0.018)
 
 BLOCK = 512
+_CLIP_F = FORCE_RANGE_N * CLIP_FACTOR
+_CLIP_T = TORQUE_RANGE_NM * CLIP_FACTOR
 
 
 class Clock:
@@ -143,25 +145,27 @@ class FTSensor:
         self._rows = (white + ar + drift).tolist()
         self._i = 0
 
-    def read(self, w: list, dt: float) -> list:
+    def read(self, w, dt: float) -> list:
         """One reported sample (6 floats) for the true contact wrench ``w`` (6 floats, base frame)."""
-        if self._i >= BLOCK:
+        i = self._i
+        if i >= BLOCK:
             self._refill(dt)
-        row = self._rows[self._i]
-        self._i += 1
-        off = self._offset
-        if w[0] or w[1] or w[2] or w[3] or w[4] or w[5]:
-            m = self._mix
-            out = [off[i] + row[i] + m[i][0] * w[0] + m[i][1] * w[1] + m[i][2] * w[2] + m[i][3] * w[3]
-                   + m[i][4] * w[4] + m[i][5] * w[5] for i in range(6)]
-            for i in range(6):
-                lim = (FORCE_RANGE_N if i < 3 else TORQUE_RANGE_NM) * CLIP_FACTOR
-                if out[i] > lim:
-                    out[i] = lim
-                elif out[i] < -lim:
-                    out[i] = -lim
+            i = 0
+        row = self._rows[i]
+        self._i = i + 1
+        w0, w1, w2, w3, w4, w5 = w
+        if w0 or w1 or w2 or w3 or w4 or w5:
+            out = [o + r + m0 * w0 + m1 * w1 + m2 * w2 + m3 * w3 + m4 * w4 + m5 * w5
+                   for o, r, (m0, m1, m2, m3, m4, m5) in zip(self._offset, row, self._mix)]
+            if max(out) > _CLIP_T or min(out) < -_CLIP_T:  # the smaller limit: nothing to clip within it
+                for k in range(6):
+                    lim = _CLIP_F if k < 3 else _CLIP_T
+                    if out[k] > lim:
+                        out[k] = lim
+                    elif out[k] < -lim:
+                        out[k] = -lim
         else:
-            out = [off[i] + row[i] for i in range(6)]
+            out = [o + r for o, r in zip(self._offset, row)]
         if self.saturate_channel is not None:
             k = self.saturate_channel
             out[k] = math.copysign(FORCE_RANGE_N if k < 3 else TORQUE_RANGE_NM, out[k] if out[k] != 0 else 1.0)
