@@ -6,9 +6,12 @@ Cases: the approach to every component from the home pose, and from the pre-appr
 its retract ends) to every other one. Each approach is split by how its joint move was planned: the straight
 segment was free, or RRT-Connect + shortcutting was needed. For the planner cases OMPL RRTConnect (the ``ompl``
 wheel) plans the same start and goal with the same collision checker: the state validity is our broadphase check
-and the motion validator is our edge check at our resolution, so only the planners differ. OMPL's time includes
-its path simplifier (our time includes shortcutting), and both path lengths are joint-space lengths of the final
-paths (before timing).
+and the motion validator is our full-resolution edge check, so only the planners differ. OMPL's path is
+post-processed by its own simplifier, what a user of OMPL gets from ``SimpleSetup.simplifySolution`` (1 s budget);
+its time includes that. Ours is ``paths.find_path`` as the planner runs it: the lazy search, shortcutting, then every
+edge of the result checked at the full resolution (the planner checks the timed samples instead), with its
+fallback to a fully checked search. Both path lengths are Euclidean joint-space lengths in rad (OMPL's
+RealVectorStateSpace distance) of the final waypoint paths, before timing.
 """
 
 from __future__ import annotations
@@ -29,8 +32,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from arto_exec.planning import Planner  # noqa: E402
-from arto_exec.planning.paths import RRT_STEP_RAD, EdgeChecker, path_length, rrt_connect, shortcut  # noqa: E402
-from arto_exec.planning.planner import SAMPLING_BOX_RAD  # noqa: E402
+from arto_exec.planning.paths import RRT_STEP_RAD, EdgeChecker, find_path, path_length  # noqa: E402
 from arto_exec.plugins import get_plugins  # noqa: E402
 from arto_exec.procedure.load import load_cockpit  # noqa: E402
 
@@ -125,7 +127,8 @@ def ompl_plan(mods, edges: EdgeChecker, qa: np.ndarray, qb: np.ndarray, lo: np.n
     path = ss.getSolutionPath()
     final = np.array([vec(path.getState(k)) for k in range(path.getStateCount())])
     return {"solved": True, "time_ms": (t_solve + t_simplify) * 1e3, "solve_ms": t_solve * 1e3,
-            "path_length_rad": path_length(final), "raw_path_length_rad": path_length(raw_path)}
+            "path_length_rad": path_length(final), "raw_path_length_rad": path_length(raw_path),
+            "waypoints": len(final)}
 
 
 def run(repeats: int, seed: int) -> dict[str, Any]:
@@ -147,15 +150,19 @@ def run(repeats: int, seed: int) -> dict[str, Any]:
     cases = [(src, comp) for src in starts for comp in comps if src != comp.id]
     rows = []
     for src, comp in cases:
-        move_ms, total_ms = [], []
+        move_ms, total_ms, move_cpu_ms = [], [], []
         plan = None
         for r in range(repeats):
             t0 = time.perf_counter()
             plan = planner.plan_approach(starts[src], comp, states, specs[comp.id], rng=seed)
             total_ms.append((time.perf_counter() - t0) * 1e3)
             move_ms.append(plan.move.planning_time_ms)
+            c0 = time.process_time()  # the same move again (same seed, same result), in CPU time
+            planner.move(starts[src], plan.q_pre, states, rng=seed)
+            move_cpu_ms.append((time.process_time() - c0) * 1e3)
         rows.append({"from": src, "to": comp.id, "used_planner": plan.move.used_planner,
-                     "move_ms": float(np.median(move_ms)), "approach_ms": float(np.median(total_ms)),
+                     "move_ms": float(np.median(move_ms)), "move_cpu_ms": float(np.median(move_cpu_ms)),
+                     "approach_ms": float(np.median(total_ms)),
                      "entry_ms": plan.entry.planning_time_ms, "move_path_length_rad": plan.move.path_length_rad,
                      "move_duration_s": plan.move.duration_s, "min_clearance_m": plan.move.min_clearance_m,
                      "q_start": starts[src], "q_pre": plan.q_pre, "checked_samples": plan.move.checked_samples,
@@ -169,33 +176,36 @@ def run(repeats: int, seed: int) -> dict[str, Any]:
     checker = world.checker()
     for r in planned:
         qa, qb = r["q_start"], r["q_pre"]
-        lo = np.maximum(planner.q_min, np.minimum(qa, qb) - SAMPLING_BOX_RAD)
-        hi = np.minimum(planner.q_max, np.maximum(qa, qb) + SAMPLING_BOX_RAD)
-        ours_ms, ours_len, ompl_ms, ompl_len, ompl_raw = [], [], [], [], []
+        lo, hi = planner.sampling_box(qa, qb)
+        ours_ms, ours_len, ours_wp, fallback, ompl_ms, ompl_len, ompl_raw, ompl_wp = [], [], [], [], [], [], [], []
         for rep in range(repeats):
-            edges = EdgeChecker(world, checker)
             rng = np.random.default_rng(seed + rep)
             t0 = time.perf_counter()
-            found = rrt_connect(edges, qa, qb, lo, hi, rng)
-            path = shortcut(edges, found, rng) if found is not None else None
+            path, _, search = find_path(world, checker, qa, qb, lo, hi, rng)
             ours_ms.append((time.perf_counter() - t0) * 1e3)
             ours_len.append(path_length(np.array(path)) if path is not None else float("nan"))
+            ours_wp.append(len(path) if path is not None else 0)
+            fallback.append(search.full is not None)
             if mods is not None:
                 res = ompl_plan(mods, EdgeChecker(world, checker), qa, qb, lo, hi, seed + rep)
                 ompl_ms.append(res["time_ms"])
                 ompl_len.append(res.get("path_length_rad", float("nan")))
                 ompl_raw.append(res.get("raw_path_length_rad", float("nan")))
+                ompl_wp.append(res.get("waypoints", 0))
         entry = {"from": r["from"], "to": r["to"], "ours_ms": float(np.median(ours_ms)),
-                 "ours_path_length_rad": float(np.nanmedian(ours_len))}
+                 "ours_path_length_rad": float(np.nanmedian(ours_len)), "ours_waypoints": float(np.median(ours_wp)),
+                 "ours_fallback_searches": int(np.sum(fallback))}
         if mods is not None:
             entry.update({"ompl_ms": float(np.median(ompl_ms)), "ompl_path_length_rad": float(np.nanmedian(ompl_len)),
                           "ompl_raw_path_length_rad": float(np.nanmedian(ompl_raw)),
+                          "ompl_waypoints": float(np.median(ompl_wp)),
                           "time_ratio_ompl_over_ours": float(np.median(ompl_ms) / np.median(ours_ms)),
                           "length_ratio_ours_over_ompl": float(np.nanmedian(ours_len) / np.nanmedian(ompl_len))})
         comparison.append(entry)
 
     def summary(sel: list[dict]) -> dict[str, Any]:
         return {"move_planning_ms": stats([r["move_ms"] for r in sel]),
+                "move_planning_cpu_ms": stats([r["move_cpu_ms"] for r in sel]),
                 "approach_planning_ms": stats([r["approach_ms"] for r in sel]),
                 "entry_line_ms": stats([r["entry_ms"] for r in sel]),
                 "checked_samples": stats([r["checked_samples"] for r in sel]),
@@ -213,12 +223,21 @@ def run(repeats: int, seed: int) -> dict[str, Any]:
         "cpu_count": os.cpu_count(),
         "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         "definition": "move_planning_ms: the joint move to the pre-approach pose (path, Ruckig timing, 500 Hz "
-                      "sampling, re-check of the samples, clearance); approach_planning_ms: plan_approach as a whole "
-                      "(IK of every branch, move, entry line)",
+                      "sampling, re-check of the samples, clearance), wall clock; move_planning_cpu_ms: the same "
+                      "move planned again, CPU time of this process (less sensitive to other load on a shared "
+                      "machine); approach_planning_ms: plan_approach as a whole (IK of every branch, move, entry "
+                      "line)",
         "goals": {"free_straight_median_ms": 5.0, "planner_median_ms": 50.0},
         "free_straight": summary(free),
         "planner": summary(planned),
-        "ompl": {"status": ompl_status, "cases": comparison},
+        "ompl": {"status": ompl_status,
+                 "post_processing": "OMPL: SimpleSetup.simplifySolution(1.0 s), OMPL's PathSimplifier (vertex "
+                                    "reduction, shortcuts, B-spline smoothing), in its time; ours: "
+                                    "paths.find_path (shortcut: vertex skipping, random shortcuts, informed "
+                                    "single-via draws, via points pulled taut; full-resolution check of the "
+                                    "result), in its time",
+                 "path_length_metric": "Euclidean joint-space length of the final waypoint path, rad",
+                 "cases": comparison},
     }
     if comparison and mods is not None:
         out["ompl"]["summary"] = {
@@ -228,6 +247,11 @@ def run(repeats: int, seed: int) -> dict[str, Any]:
                                                                         for c in comparison])), 3),
             "length_ratio_ours_over_ompl_median": round(float(np.nanmedian([c["length_ratio_ours_over_ompl"]
                                                                             for c in comparison])), 3),
+            "length_ratio_ours_over_ompl_mean": round(float(np.nanmean([c["length_ratio_ours_over_ompl"]
+                                                                        for c in comparison])), 3),
+            "ours_waypoints_mean": round(float(np.mean([c["ours_waypoints"] for c in comparison])), 2),
+            "ompl_waypoints_mean": round(float(np.mean([c["ompl_waypoints"] for c in comparison])), 2),
+            "ours_fallback_searches": int(sum(c["ours_fallback_searches"] for c in comparison)),
         }
     out["goals_met"] = {
         "free_straight": bool(free) and out["free_straight"]["move_planning_ms"]["median"] <= 5.0,

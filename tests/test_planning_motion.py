@@ -2,25 +2,20 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 from arto_exec.errors import PlanningError
 from arto_exec.planning import ApproachPlan, Planner, Trajectory
 from arto_exec.planning.timing import Limits
-from arto_exec.procedure.load import load_cockpit
-from arto_exec.procedure.model import Panel
-from test_planning_support import DenseChecker, plannable_cockpit_dir
+from test_planning_support import DenseChecker, blocked_scene, plannable_cockpit
 
 MARGIN = 0.01
 
 
 @pytest.fixture(scope="module")
 def cockpit(plugins, tmp_path_factory):
-    root = plannable_cockpit_dir(tmp_path_factory.mktemp("cockpit"))
-    return load_cockpit(root / "cockpits" / "a320_single_seat.yaml", plugins.component_types)
+    return plannable_cockpit(plugins, tmp_path_factory.mktemp("cockpit"))
 
 
 @pytest.fixture(scope="module")
@@ -105,22 +100,8 @@ def test_entry_and_retract_are_straight_tcp_lines_along_the_normal(cockpit, appr
         assert out == pytest.approx(spec.approach_distance, abs=1e-6)
 
 
-def _blocked_scene(cockpit, plugins):
-    """The FLAP approach from home, and the cockpit with a box across the middle of its straight joint path."""
-    free_planner = Planner(cockpit)
-    comp = cockpit.components["FLAP"]
-    spec = plugins.component_types["flap"].approach(comp, "set", {})
-    plan = free_planner.plan_approach(cockpit.home_q, comp, cockpit.initial_states(), spec)
-    assert not plan.move.used_planner
-    q_mid = (cockpit.home_q + plan.q_pre) / 2
-    centre = free_planner.ur.fk(q_mid)[0]
-    blocked = dataclasses.replace(cockpit, panels=cockpit.panels + [
-        Panel("obstacle", centre, np.array([0.16, 0.16, 0.16]), np.eye(3))])
-    return blocked, plan.q_pre
-
-
 def test_an_obstacle_across_the_straight_path_forces_the_planner(cockpit, plugins):
-    blocked, q_pre = _blocked_scene(cockpit, plugins)
+    blocked, q_pre = blocked_scene(cockpit, plugins)
     planner = Planner(blocked, seed=3)
     states = blocked.initial_states()
     with pytest.raises(PlanningError, match="collision with obstacle"):
@@ -135,7 +116,7 @@ def test_an_obstacle_across_the_straight_path_forces_the_planner(cockpit, plugin
 
 
 def test_the_planner_is_deterministic_for_a_seed(cockpit, plugins):
-    blocked, q_pre = _blocked_scene(cockpit, plugins)
+    blocked, q_pre = blocked_scene(cockpit, plugins)
     states = blocked.initial_states()
     a = Planner(blocked, seed=7).move(blocked.home_q, q_pre, states)
     b = Planner(blocked, seed=0).move(blocked.home_q, q_pre, states, rng=np.random.default_rng(7))

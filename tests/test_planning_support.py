@@ -7,6 +7,7 @@ checks every pair by brute force at the nominal margin.
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -15,8 +16,11 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from arto_exec.planning import Planner
 from arto_exec.planning.robot_geometry import add_parts, robot_parts, self_collision_pairs
 from arto_exec.planning.ur5e import UR5e
+from arto_exec.procedure.load import load_cockpit
+from arto_exec.procedure.model import Panel
 from repo_paths import COCKPIT, PROCEDURES
 
 # The one change the demo cockpit needs (reported to the lead): A/SKID sat 4 cm above the pedestal levers, so the
@@ -36,6 +40,26 @@ def plannable_cockpit_dir(tmp: Path) -> Path:
             comp["position"] = ANTI_SKID_PLANNABLE
     (out / "cockpits" / COCKPIT.name).write_text(yaml.safe_dump(data, sort_keys=False))
     return out
+
+
+def plannable_cockpit(plugins, tmp: Path):
+    """The demo cockpit with the fix, loaded from a copy in ``tmp``."""
+    root = plannable_cockpit_dir(tmp)
+    return load_cockpit(root / "cockpits" / "a320_single_seat.yaml", plugins.component_types)
+
+
+def blocked_scene(cockpit, plugins):
+    """The FLAP approach from home, and the cockpit with a box across the middle of its straight joint path."""
+    free_planner = Planner(cockpit)
+    comp = cockpit.components["FLAP"]
+    spec = plugins.component_types["flap"].approach(comp, "set", {})
+    plan = free_planner.plan_approach(cockpit.home_q, comp, cockpit.initial_states(), spec)
+    assert not plan.move.used_planner
+    q_mid = (cockpit.home_q + plan.q_pre) / 2
+    centre = free_planner.ur.fk(q_mid)[0]
+    blocked = dataclasses.replace(cockpit, panels=cockpit.panels + [
+        Panel("obstacle", centre, np.array([0.16, 0.16, 0.16]), np.eye(3))])
+    return blocked, plan.q_pre
 
 
 class DenseChecker:

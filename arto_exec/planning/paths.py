@@ -8,6 +8,9 @@ subdivided in proportion to joint travel; over 1 deg a point's path is a circula
 and its speed changes by a few per cent, which the 5 % slack below covers. No point is then farther than half
 the resolution from a checked position, and the checker adds that half to the margin (``collision.Checker``), so the
 margin holds everywhere in between.
+
+Search (``find_path``): lazy RRT-Connect and shortcutting on the 1 deg configurations only, the result checked at
+the full resolution, and a fully checked search where that check fails.
 """
 
 from __future__ import annotations
@@ -24,10 +27,11 @@ RES_JOINT_RAD = np.deg2rad(1.0)
 RES_SLACK = 0.95
 RRT_STEP_RAD = 0.4  # longest tree edge (largest joint change)
 RRT_MAX_NODES = 4000
-SHORTCUT_TRIES = 24
-TIGHTEN_ROUNDS = 3
-TIGHTEN_STEPS = 3
-TIGHTEN_MIN_GAIN = 0.002
+SHORTCUT_TRIES = 24  # random shortcuts between points of the path
+VIA_SAMPLES = 32  # single-via paths drawn in the informed set
+TIGHTEN_ROUNDS = 3  # passes pulling the via points taut
+TIGHTEN_STEPS = 3  # bisection halvings per via point and pass
+TIGHTEN_MIN_GAIN = 0.002  # a pass gaining less than this fraction of the length ends the pulling
 QUICK_CHECKS = 16  # coarse configurations tried before a straight move is timed
 
 
@@ -300,11 +304,44 @@ def _tighten(edges: EdgeChecker, path: list[np.ndarray], rounds: int, steps: int
     return path
 
 
-def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generator,
+def _informed_via(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generator, samples: int,
+                  lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
+    """Single-via paths start -> v -> goal with v drawn in the set where they are shorter than ``path`` (a prolate
+    hyperspheroid with the ends as foci, Gammell et al. 2014), within [lo, hi]; the first free one replaces the
+    path and the draws go on in the smaller set. Reaches a shorter route the local shortcuts cannot."""
+    qa, qb = path[0], path[-1]
+    d = qb - qa
+    c_min = float(np.linalg.norm(d))
+    if c_min < 1e-12 or len(path) < 3:
+        return path
+    basis, _ = np.linalg.qr(np.column_stack([d / c_min, np.eye(len(d))]))  # first column along the foci
+    basis[:, 0] *= np.sign(basis[:, 0] @ d)
+    centre = (qa + qb) / 2
+    best = path_length(np.array(path))
+    for _ in range(samples):
+        x = rng.standard_normal(len(d))
+        x *= rng.uniform() ** (1 / len(d)) / np.linalg.norm(x)  # uniform in the unit ball
+        radii = np.full(len(d), np.sqrt(max(best ** 2 - c_min ** 2, 0.0)) / 2)
+        radii[0] = best / 2
+        v = centre + basis @ (radii * x)
+        if np.any(v < lo) or np.any(v > hi):
+            continue
+        length = float(np.linalg.norm(v - qa) + np.linalg.norm(qb - v))
+        if length >= best or edges.checker.collides(v):
+            continue
+        # cheapest rejections first: a few coarse configurations of each edge, then the edges
+        if edges.quick_hit(qa, v) is None and edges.quick_hit(v, qb) is None and edges.free(qa, v) \
+                and edges.free(v, qb):
+            path, best = [qa, v, qb], length
+    return path
+
+
+def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray,
              tries: int | None = None) -> list[np.ndarray]:
     """Vertex skipping, random shortcuts between points on the path, vertex skipping again (every waypoint is a
-    stop of the rest-to-rest timing, so this pass also removes the ones the random cuts left behind), then the via
-    points pulled taut. No step lengthens the path or adds a waypoint to the skipped path."""
+    stop of the rest-to-rest timing, so this pass also removes the ones the random cuts left behind), single-via
+    paths drawn where they would be shorter (within the joint box [lo, hi]), then the via points pulled taut.
+    No step lengthens the path; the ends stay where they are."""
     path = _skip_vertices(edges, [np.asarray(q, float) for q in path])
     for _ in range(SHORTCUT_TRIES if tries is None else tries):
         if len(path) < 3:
@@ -321,6 +358,7 @@ def shortcut(edges: EdgeChecker, path: list[np.ndarray], rng: np.random.Generato
         if edges.free(qu, qv):
             path = path[: ku + 1] + [qu, qv] + path[kv + 1:]
     path = _skip_vertices(edges, path)
+    path = _informed_via(edges, path, rng, VIA_SAMPLES, lo, hi)
     return _tighten(edges, path, TIGHTEN_ROUNDS, TIGHTEN_STEPS)
 
 
@@ -330,10 +368,6 @@ class Search:
 
     lazy: EdgeChecker
     full: EdgeChecker | None = None  # set when the lazy path failed its full-resolution check
-
-    @property
-    def configurations(self) -> int:
-        return self.lazy.configurations + (self.full.configurations if self.full else 0)
 
 
 def find_path(world: CollisionWorld, checker: Checker, qa: np.ndarray, qb: np.ndarray, lo: np.ndarray,
@@ -346,8 +380,8 @@ def find_path(world: CollisionWorld, checker: Checker, qa: np.ndarray, qb: np.nd
     Returns (path, what accept returned, Search); path None when RRT-Connect gives up (the lazy search gives up
     only where the full one would: its checks are a subset).
     """
-    full = EdgeChecker(world, checker)
-    accept = accept or (lambda p: p if all(full.free(a, b) for a, b in zip(p[:-1], p[1:])) else None)
+    full, final = EdgeChecker(world, checker), EdgeChecker(world, checker)
+    accept = accept or (lambda p: p if all(final.free(a, b) for a, b in zip(p[:-1], p[1:])) else None)
     search = Search(EdgeChecker(world, checker, lazy=True))
     for edges in (search.lazy, full):
         if edges is full:
@@ -355,7 +389,7 @@ def find_path(world: CollisionWorld, checker: Checker, qa: np.ndarray, qb: np.nd
         found = rrt_connect(edges, qa, qb, lo, hi, rng)
         if found is None:
             return None, None, search
-        path = shortcut(edges, found, rng)
+        path = shortcut(edges, found, rng, lo, hi)
         result = accept(path)
         if result is not None:
             return path, result, search

@@ -18,7 +18,7 @@ from ..errors import InputError, InputProblem, PlanningError
 from ..procedure.model import Cockpit, Component, Procedure
 from .collision import DEFAULT_CONTACT_MARGIN_M, DEFAULT_MARGIN_M, Checker, CollisionWorld, cockpit_obstacles
 from .ik import IKSolver, IKSolution
-from .paths import EdgeChecker, bisection_order, path_length, rrt_connect, sample_selection, shortcut
+from .paths import EdgeChecker, bisection_order, find_path, path_length, sample_selection
 from .timing import LINE_ACC_M_S2, LINE_JERK_M_S3, LINE_SPEED_M_S, Limits, Samples, limit_violation, time_path, \
     time_scalar
 from .trajectory import ApproachPlan, Trajectory, combine_figures
@@ -107,21 +107,35 @@ class Planner:
             raise _collision(checker, q_hit, "on the straight joint path", code="straight_blocked")
         if used_planner:
             gen = self._rng(rng)
-            lo = np.maximum(self.q_min, np.minimum(qa, qb) - SAMPLING_BOX_RAD)
-            hi = np.minimum(self.q_max, np.maximum(qa, qb) + SAMPLING_BOX_RAD)
-            found = rrt_connect(edges, qa, qb, lo, hi, gen)
+            lo, hi = self.sampling_box(qa, qb)
+            rejected = []
+
+            def checked_samples(p: list[np.ndarray]) -> tuple[Samples, np.ndarray] | None:
+                """The timed 500 Hz samples of p, if they pass the full-resolution check."""
+                s = time_path(np.array(p), self.limits, self.q_min, self.q_max, JOINT_NAMES)
+                chosen = sample_selection(world, s.q, checker.resolution_m)
+                k = _first_hit(checker, s.q[chosen])
+                if k is None:
+                    return s, chosen
+                rejected.append(s.q[chosen][k])
+                return None
+
+            found, result, _ = find_path(world, checker, qa, qb, lo, hi, gen, checked_samples)
             if found is None:
                 blocked = checker.collisions_at(q_hit)
                 body = blocked[0][1] if blocked else "the cockpit"
                 raise PlanningError(f"collision with {body}: the straight path is blocked and RRT-Connect found no "
                                     f"collision-free path", code="collision")
-            path = np.array(shortcut(edges, found, gen))
-            samples = time_path(path, self.limits, self.q_min, self.q_max, JOINT_NAMES)
-            sel = sample_selection(world, samples.q, checker.resolution_m)
-            hit = _first_hit(checker, samples.q[sel])
-            if hit is not None:  # the samples lie on checked edges: this would be a bug, never stream it
-                raise _collision(checker, samples.q[sel][hit], "on the sampled trajectory")
+            if result is None:  # the fully checked search's samples lie on checked edges: a bug, never stream it
+                raise _collision(checker, rejected[-1], "on the sampled trajectory")
+            path = np.array(found)
+            samples, sel = result
         return self._finish(samples, sel, checker, path, used_planner, t0)
+
+    def sampling_box(self, qa: np.ndarray, qb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The joint box RRT-Connect samples in: the ends' box widened by SAMPLING_BOX_RAD, within the limits."""
+        return (np.maximum(self.q_min, np.minimum(qa, qb) - SAMPLING_BOX_RAD),
+                np.minimum(self.q_max, np.maximum(qa, qb) + SAMPLING_BOX_RAD))
 
     def _finish(self, samples: Samples, sel: np.ndarray, checker: Checker, path: np.ndarray, used_planner: bool,
                 t0: float) -> Trajectory:
@@ -256,12 +270,12 @@ class Planner:
             self._ik(p_so, R, q_start, f"the standoff pose of {component.id}")  # the standoff pose is the cause
             raise
         free = self.world(states).checker()
-        pose_errors: list[PlanningError] = []
+        colliding: list[np.ndarray] = []  # named only if every solution fails (naming costs exact distances)
         errors: list[PlanningError] = []
         clear = []
         for sol in candidates:
             if free.collides(sol.q):
-                pose_errors.append(_collision(free, sol.q, f"at the pre-approach pose of {component.id}"))
+                colliding.append(sol.q)
             else:
                 clear.append(sol.q)
         # The nearest free pre-approach solution whose straight joint path is free, else the nearest ones through
@@ -281,7 +295,7 @@ class Planner:
                     continue
                 return ApproachPlan(move, entry, q_pre.copy(), entry.q[-1].copy(), _ms(t0))
         if not errors:  # every arm configuration at the pre-approach pose collides: name the nearest one's body
-            first = pose_errors[0]
+            first = _collision(free, colliding[0], f"at the pre-approach pose of {component.id}")
             raise PlanningError(f"{first.reason}, in all {len(candidates)} arm configurations", code=first.code)
         if errors[0].code == "unreachable":
             self._ik(p_so, R, q_start, f"the standoff pose of {component.id}")
