@@ -86,39 +86,34 @@ def _json_default(obj: Any) -> Any:
 
 
 class Recorder:
-    """Collects samples during the 500 Hz loop.
-
-    Each sample is copied into Python floats as it comes (``tolist``: cheaper per cycle than writing into a numpy
-    buffer, and a backend that reuses its arrays cannot change what was recorded); the arrays are built once, at the
-    end. ``capacity`` is accepted for compatibility: the lists grow as needed.
-    """
+    """Collects samples during the 500 Hz loop into preallocated, growable buffers."""
 
     def __init__(self, capacity: int = 4096) -> None:
-        self._t: list[float] = []
-        self._rows: list[tuple[list, list, list]] = []  # (tcp_pose, wrench, q), 6 floats each
+        self._n = 0
+        self._buf = np.zeros((capacity, 19))  # t, pose(6), wrench(6), q(6)
 
     def add(self, t: float, tcp_pose, wrench, q) -> None:
-        try:
-            row = (tcp_pose.tolist(), wrench.tolist(), q.tolist())
-        except AttributeError:  # plain sequences
-            row = ([float(v) for v in tcp_pose], [float(v) for v in wrench], [float(v) for v in q])
-        self._t.append(t)
-        self._rows.append(row)
+        if self._n == len(self._buf):
+            self._buf = np.concatenate([self._buf, np.zeros_like(self._buf)])
+        row = self._buf[self._n]
+        row[0] = t
+        row[1:7] = tcp_pose
+        row[7:13] = wrench
+        row[13:19] = q
+        self._n += 1
 
     def __len__(self) -> int:
-        return len(self._t)
-
-    def _column(self, k: int, rows: list) -> np.ndarray:
-        return np.array([r[k] for r in rows], dtype=np.float64).reshape(len(rows), 6)
+        return self._n
 
     def last_wrench(self, k: int) -> np.ndarray:
         """The last k wrench samples (for safety checks that look at a short history)."""
-        return self._column(1, self._rows[max(0, len(self._rows) - k) :] if k > 0 else [])
+        return self._buf[max(0, self._n - k) : self._n, 7:13]
 
     def to_recording(self, meta: dict[str, Any]) -> Recording:
-        rows = self._rows
-        return Recording(t=np.array(self._t, dtype=np.float64), tcp_pose=self._column(0, rows),
-                         wrench=self._column(1, rows), q=self._column(2, rows), meta=meta)
+        b = self._buf[: self._n]
+        return Recording(
+            t=b[:, 0].copy(), tcp_pose=b[:, 1:7].copy(), wrench=b[:, 7:13].copy(), q=b[:, 13:19].copy(), meta=meta
+        )
 
 
 def sha256_file(path: str | os.PathLike) -> str:

@@ -60,6 +60,13 @@ def rotvec_matrix(rx: float, ry: float, rz: float) -> tuple[float, ...]:
             kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v)
 
 
+def _admit(v: float, k: float, target: float, estimate: float, den: float, limit: float) -> float:
+    """One compliant axis, one step of dv/dt = k (w_target - w_est) - C v (linearly implicit), speed-limited."""
+    v = (v + k * (target + estimate)) / den
+    lim = abs(limit)
+    return lim if v > lim else (-lim if v < -lim else v)
+
+
 class ForceMode:
     """One force-mode controller. The robot feeds it the commands and, each cycle, the wrench it measures."""
 
@@ -174,23 +181,17 @@ class ForceMode:
             self._latency_left -= dt
             self._v = [0.0] * 6
             return ZERO6
-        v0, v1, v2, v3, v4, v5 = self._v
+        v0, v1, v2 = self._v[:3]
         den = 1.0 + dt * damping_rate(self.damping)
-        # the applied wrench is minus the reaction the sensor reports (task-frame axes)
+        # the applied wrench is minus the reaction the sensor reports (task-frame axes): w_target - w_est = wr + est
         if s0 or s1 or s2:
             kf = self._kf * self.gain_scaling * dt
             if s0:
-                vi = (v0 + kf * (wr[0] + (R0 * fx + R3 * fy + R6 * fz))) / den
-                li = abs(lim[0])
-                v0 = li if vi > li else (-li if vi < -li else vi)
+                v0 = _admit(v0, kf, wr[0], R0 * fx + R3 * fy + R6 * fz, den, lim[0])
             if s1:
-                vi = (v1 + kf * (wr[1] + (R1 * fx + R4 * fy + R7 * fz))) / den
-                li = abs(lim[1])
-                v1 = li if vi > li else (-li if vi < -li else vi)
+                v1 = _admit(v1, kf, wr[1], R1 * fx + R4 * fy + R7 * fz, den, lim[1])
             if s2:
-                vi = (v2 + kf * (wr[2] + (R2 * fx + R5 * fy + R8 * fz))) / den
-                li = abs(lim[2])
-                v2 = li if vi > li else (-li if vi < -li else vi)
+                v2 = _admit(v2, kf, wr[2], R2 * fx + R5 * fy + R8 * fz, den, lim[2])
         if not (s0 and s1 and s2):
             r0, r1, r2 = self._ref
             if not s0:
@@ -199,32 +200,20 @@ class ForceMode:
                 v1 = HOLD_GAIN * (r1 - (R1 * dx + R4 * dy + R7 * dz))
             if not s2:
                 v2 = HOLD_GAIN * (r2 - (R2 * dx + R5 * dy + R8 * dz))
+        v3 = v4 = v5 = 0.0  # non-compliant rotation axes hold
         if s3 or s4 or s5:
             # torque about the task origin: T + (p - o) x F
             tx += dy * fz - dz * fy
             ty += dz * fx - dx * fz
             tz += dx * fy - dy * fx
             kt = self._kt * self.gain_scaling * dt
+            v3o, v4o, v5o = self._v[3:]
             if s3:
-                vi = (v3 + kt * (wr[3] + (R0 * tx + R3 * ty + R6 * tz))) / den
-                li = abs(lim[3])
-                v3 = li if vi > li else (-li if vi < -li else vi)
-            else:
-                v3 = 0.0
+                v3 = _admit(v3o, kt, wr[3], R0 * tx + R3 * ty + R6 * tz, den, lim[3])
             if s4:
-                vi = (v4 + kt * (wr[4] + (R1 * tx + R4 * ty + R7 * tz))) / den
-                li = abs(lim[4])
-                v4 = li if vi > li else (-li if vi < -li else vi)
-            else:
-                v4 = 0.0
+                v4 = _admit(v4o, kt, wr[4], R1 * tx + R4 * ty + R7 * tz, den, lim[4])
             if s5:
-                vi = (v5 + kt * (wr[5] + (R2 * tx + R5 * ty + R8 * tz))) / den
-                li = abs(lim[5])
-                v5 = li if vi > li else (-li if vi < -li else vi)
-            else:
-                v5 = 0.0
-        else:
-            v3 = v4 = v5 = 0.0
+                v5 = _admit(v5o, kt, wr[5], R2 * tx + R5 * ty + R8 * tz, den, lim[5])
         self._v = [v0, v1, v2, v3, v4, v5]
         return (R0 * v0 + R1 * v1 + R2 * v2, R3 * v0 + R4 * v1 + R5 * v2, R6 * v0 + R7 * v1 + R8 * v2,
                 R0 * v3 + R1 * v4 + R2 * v5, R3 * v3 + R4 * v4 + R5 * v5, R6 * v3 + R7 * v4 + R8 * v5)

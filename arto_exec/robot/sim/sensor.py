@@ -122,9 +122,10 @@ class FTSensor:
             c = rng.normal(0.0, 1.0, (3, 3))
             m[3:, :3] = c / np.linalg.norm(c) * arm * math.sqrt(3.0)
         self.mix = m
-        self._mix = m.tolist()
-        self._offset = (self.bias - self.zero).tolist()
-        self._rows: list = []
+        self._mix = tuple(tuple(r) for r in m.tolist())
+        self._rows: list = []  # this block's noise rows plus the offset, as floats
+        self._raw = np.zeros((BLOCK, 6))  # ... and without the offset
+        self._set_offset()
         self._i = BLOCK
         self._dt = 0.002
         # sensor faults
@@ -142,8 +143,13 @@ class FTSensor:
             self._ar_state[ch] = ar[-1, ch]
         drift = self._drift + np.cumsum(r.standard_normal((BLOCK, 6)) * self._drift_std * math.sqrt(dt), axis=0)
         self._drift = drift[-1].copy()
-        self._rows = (white + ar + drift).tolist()
+        self._raw = white + ar + drift
+        self._rows = (self._raw + self._offset_arr).tolist()  # offset added here (a+b = b+a: the same floats)
         self._i = 0
+
+    def _set_offset(self) -> None:
+        self._offset_arr = self.bias - self.zero
+        self._rows = (self._raw + self._offset_arr).tolist()
 
     def read(self, w, dt: float) -> list:
         """One reported sample (6 floats) for the true contact wrench ``w`` (6 floats, base frame)."""
@@ -155,8 +161,16 @@ class FTSensor:
         self._i = i + 1
         w0, w1, w2, w3, w4, w5 = w
         if w0 or w1 or w2 or w3 or w4 or w5:
-            out = [o + r + m0 * w0 + m1 * w1 + m2 * w2 + m3 * w3 + m4 * w4 + m5 * w5
-                   for o, r, (m0, m1, m2, m3, m4, m5) in zip(self._offset, row, self._mix)]
+            # mix @ w written out (a comprehension or numpy costs more for 6 x 6)
+            (a0, a1, a2, a3, a4, a5), (b0, b1, b2, b3, b4, b5), (c0, c1, c2, c3, c4, c5), \
+                (d0, d1, d2, d3, d4, d5), (e0, e1, e2, e3, e4, e5), (f0, f1, f2, f3, f4, f5) = self._mix
+            r0, r1, r2, r3, r4, r5 = row
+            out = [r0 + a0 * w0 + a1 * w1 + a2 * w2 + a3 * w3 + a4 * w4 + a5 * w5,
+                   r1 + b0 * w0 + b1 * w1 + b2 * w2 + b3 * w3 + b4 * w4 + b5 * w5,
+                   r2 + c0 * w0 + c1 * w1 + c2 * w2 + c3 * w3 + c4 * w4 + c5 * w5,
+                   r3 + d0 * w0 + d1 * w1 + d2 * w2 + d3 * w3 + d4 * w4 + d5 * w5,
+                   r4 + e0 * w0 + e1 * w1 + e2 * w2 + e3 * w3 + e4 * w4 + e5 * w5,
+                   r5 + f0 * w0 + f1 * w1 + f2 * w2 + f3 * w3 + f4 * w4 + f5 * w5]
             if max(out) > _CLIP_T or min(out) < -_CLIP_T:  # the smaller limit: nothing to clip within it
                 for k in range(6):
                     lim = _CLIP_F if k < 3 else _CLIP_T
@@ -165,9 +179,10 @@ class FTSensor:
                     elif out[k] < -lim:
                         out[k] = -lim
         else:
-            out = [o + r for o, r in zip(self._offset, row)]
+            out = row  # never modified in place (below, a copy is)
         if self.saturate_channel is not None:
             k = self.saturate_channel
+            out = list(out)
             out[k] = math.copysign(FORCE_RANGE_N if k < 3 else TORQUE_RANGE_NM, out[k] if out[k] != 0 else 1.0)
         if self.nan:
             out = [math.nan] * 6
@@ -178,8 +193,8 @@ class FTSensor:
         zero right after zeroing, e.g. Force_Y 0.39-0.46 N in ATC_5__Butt_2N_800_n10.csv)."""
         if self._i >= BLOCK:
             self._refill(self._dt)
-        self.zero = self.mix @ np.asarray(true_wrench, float) + self.bias + np.asarray(self._rows[self._i])
-        self._offset = (self.bias - self.zero).tolist()
+        self.zero = self.mix @ np.asarray(true_wrench, float) + self.bias + self._raw[self._i]
+        self._set_offset()
 
     def describe(self) -> dict:
         return {"noise_scale": self.noise_scale, "bias": self.bias.tolist(),
