@@ -89,10 +89,15 @@ def exit_code_for(outcomes: list[Outcome], aborted: bool = False) -> int:
     return EXIT_OK
 
 
-def program_failure(rec: Any) -> str | None:
+def program_failure(rec: Any, *, negative_test: bool = False) -> str | None:
     """What the actuation program says went wrong by its own sensors (gripper object detection, TCP travel), if
-    anything: ``notes["failure"]``, stored as ``program`` in run recordings and ``notes`` in simulated ones."""
+    anything, from its notes (``program`` in run recordings, ``notes`` in simulated ones):
+
+    - ``notes["untested"]``: nothing was actuated at all (a grasp on nothing, no contact): no verdict can pass.
+    - ``notes["failure"]``: the action did not have its commanded effect. This vetoes the PASS of a commanded
+      success, not that of a negative test (``expect: failure``), which the same observation supports.
+    """
     if rec is None:
         return None
     notes = rec.meta.get("program") or rec.meta.get("notes") or {}
-    return notes.get("failure") or None
+    return notes.get("untested") or (None if negative_test else notes.get("failure")) or None

@@ -304,7 +304,9 @@ class Sequencer:
         if fig:  # the validator names its figure inside evidence_dir; the record wants run-relative paths
             res.evidence["figure"] = f"evidence/{Path(fig).name}"
         self._judge_verdict(res, v, comp, ct, step)
-        failure = program_failure(self._last_recording)
+        negative = step.expect == "failure" or res.expected_class != ct.success_class(
+            comp, step.action, step.args, res.state_before)
+        failure = program_failure(self._last_recording, negative_test=negative)
         if failure and res.outcome is Outcome.FAIL:
             res.cause = f"{res.cause}; the actuation program saw it too: {failure}"
         elif failure:  # the program's own sensors say the action did not happen: the validator cannot pass it

@@ -53,8 +53,10 @@ class Rocker(ComponentType):
             ctx.force_mode([0, 0, 1, 0, 0, 0], [0, 0, -force, 0, 0, 0], [0.1, 0.1, 0.02, 0.2, 0.2, 0.2])
             ctx.cycle()
         ctx.notes["pushed_cycles"] = 200
-        if force == 7:  # what a program reports when its own sensors show nothing was actuated
+        if force == 7:  # what a program reports when its own sensors show the action had no effect
             ctx.notes["failure"] = "the rocker was not where the cockpit file has it"
+        if force == 8:  # ... and when nothing was actuated at all
+            ctx.notes["failure"] = ctx.notes["untested"] = "the finger never met the rocker"
 
 
 @hookimpl
@@ -283,6 +285,17 @@ def test_program_reported_failure_is_never_a_pass_whatever_the_validator_says(ro
     out, _, res = run(tmp_path / "again", steps, answers={"s1": [0]})
     assert res["s1"].outcome is Outcome.FAIL and res["s1"].class_index == 0
     assert res["s1"].cause == "not rocked; the actuation program saw it too: the rocker was not where the cockpit file has it"
+
+
+def test_negative_test_is_supported_by_a_program_failure_but_not_by_an_untested_action(rocker_plugin, tmp_path):
+    steps = """
+    - {id: blocked, action: rock, component: R1, args: {force_n: 7}, expect: failure}
+    - {id: missed, action: rock, component: R2, args: {force_n: 8}, expect: failure}
+    """
+    out, _, res = run(tmp_path, steps, answers={"blocked": [0], "missed": [0]})
+    assert res["blocked"].outcome is Outcome.PASS  # it did not rock, as expected, and the program saw why
+    assert res["missed"].outcome is Outcome.INCONCLUSIVE  # nothing was tried: no verdict either way
+    assert "the finger never met the rocker" in res["missed"].cause
 
 
 def test_no_validator_means_inconclusive_never_pass(rocker_plugin, tmp_path):

@@ -15,4 +15,5 @@ def abort_ungrasped(prog: Program, part: str) -> None:
     prog.robot.force_mode_stop()
     prog.robot.gripper.move(0.0, 1.0, OPEN_FORCE)
     prog.finish()
-    prog.note(grasped=False, failure=f"the gripper closed without detecting the {part}; nothing was actuated")
+    why = f"the gripper closed without detecting the {part}; nothing was actuated"
+    prog.note(grasped=False, failure=why, untested=why)

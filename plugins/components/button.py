@@ -17,6 +17,7 @@ PRESS_SPEED_LIMIT = 0.05  # m/s along the normal; the admittance sets the actual
 CONTACT_TIMEOUT_S = 3.0  # nothing touched within this: release and let the validator see an empty press
 OVERTRAVEL_M = 0.004  # beyond standoff + travel + this, nothing is there to press: stop
 RELEASE_TIMEOUT_S = 0.8
+SHORT_PRESS = 0.8  # of the actuation point: a press that went less far past contact cannot have switched
 
 
 class Button(ComponentType):
@@ -125,11 +126,13 @@ class Button(ComponentType):
         contact_k = None
         contact_depth = 0.0
         peak = 0.0
+        deepest = 0.0
         while True:
             s = prog.cycle(sel, push, lim)
             fn = prog.reaction(s)[2]
             depth = -prog.pos(s)[2]
             peak = max(peak, fn)
+            deepest = max(deepest, depth)
             if contact_k is None:
                 if fn > threshold:
                     contact_k, contact_depth = prog.k, depth
@@ -145,7 +148,16 @@ class Button(ComponentType):
                 break
         prog.finish()
         prog.note(contact=contact_k is not None, contact_sample=contact_k, release_sample=k_release,
-                  peak_force_n=round(peak, 3))
+                  peak_force_n=round(peak, 3), pressed_m=round(deepest - contact_depth, 5))
+        # past the first contact the tool travels at least as far as the plunger (the finger and pads only add
+        # give), so short of the actuation point the button cannot have switched (nominal presses reach >= 1.08
+        # of it in the simulator; 0.8 leaves room for a contact detected after the plunger started to move)
+        snap = comp.params.get("snap_at_m")
+        if contact_k is None:
+            prog.note(failure="the finger never met the button", untested="the finger never met the button")
+        elif snap is not None and deepest - contact_depth < SHORT_PRESS * float(snap):
+            prog.note(failure=f"the finger went {1e3 * (deepest - contact_depth):.2f} mm past contact; the button "
+                              f"actuates at {1e3 * float(snap):.2f} mm")
 
     def mechanism(self, component, rng, fault):
         return ButtonMechanism(self, component, rng, fault)

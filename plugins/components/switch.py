@@ -158,7 +158,7 @@ class Switch(PositionedType):
         prog.note(pushed_m=round(best, 5), peak_force_n=round(peak, 3), to_midpoint_m=round(to_mid, 5),
                   past_contact_m=None if past is None else round(past, 5))
         if past is None:
-            prog.note(failure="the finger never met the bat")
+            prog.note(failure="the finger never met the bat", untested="the finger never met the bat")
         elif past < to_mid:
             prog.note(failure=f"the push stopped {1e3 * (to_mid - past):.1f} mm short of the over-centre point "
                               f"(peak {peak:.1f} N of {force:.1f} N commanded)")
