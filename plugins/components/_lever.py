@@ -98,11 +98,12 @@ class LeverMechanism(Mechanism):
 
     # ---- geometry ----
     def nearest(self, s: float) -> int:
-        best, dist = 0, abs(s - self.gates[0])
-        for k in range(1, len(self.gates)):
-            d = abs(s - self.gates[k])
+        best, dist, k = 0, math.inf, 0
+        for g in self.gates:
+            d = abs(s - g)
             if d < dist:
                 best, dist = k, d
+            k += 1
         return best
 
     def slot(self, s: float) -> int | None:
@@ -125,22 +126,26 @@ class LeverMechanism(Mechanism):
             return 0.0
         return plate * (0.5 + 0.5 * min(out / CHAMFER_M, 1.0))
 
-    def resist_h(self, s: float, h: float) -> tuple[float, float]:
+    def resist_h(self, s: float, h: float, d: float | None = None) -> tuple[float, float]:
+        """(force, slope) along h; ``d``: ``s`` minus its nearest gate, if the caller has it."""
         plate = PLATE * self.lift
         # the spring rises to the unlock force where the lever clears the plate, then stays there
-        k_spring = 0.4 * self.unlock / plate
         if h < plate:
+            k_spring = 0.4 * self.unlock / plate
             f, k = self.unlock * 0.6 + k_spring * h, k_spring
         else:
             f, k = self.unlock, 0.0
-        d = s - self.gates[self.nearest(s)]
-        if abs(d) > GATE_HALF_M and h >= 0.5 * plate:  # deeper in, the slot's walls stop it (resist_s)
-            floor = self.chamfer(d)
-            if h < floor:
-                f += K_STOP * (h - floor)
-                k += K_STOP
-        elif abs(d) <= GATE_HALF_M:  # the slot's V-shaped floor
-            floor = V_SLOPE * abs(d)
+        if d is None:
+            d = s - self.gates[self.nearest(s)]
+        ad = abs(d)
+        if ad > GATE_HALF_M:
+            if h >= 0.5 * plate:  # deeper in, the slot's walls stop it (resist_s)
+                floor = self.chamfer(d)
+                if h < floor:
+                    f += K_STOP * (h - floor)
+                    k += K_STOP
+        else:  # the slot's V-shaped floor
+            floor = V_SLOPE * ad
             if h < floor:
                 f += K_STOP * (h - floor)
                 k += K_STOP
@@ -153,11 +158,12 @@ class LeverMechanism(Mechanism):
             k += K_STOP
         return f, k
 
-    def resist_s(self, s: float, h: float) -> tuple[float, float, float]:
-        """(force, slope, Coulomb friction) along s."""
+    def resist_s(self, s: float, h: float, d: float | None = None) -> tuple[float, float, float]:
+        """(force, slope, Coulomb friction) along s; ``d``: ``s`` minus its nearest gate, if the caller has it."""
         f, k = 0.0, 0.0
         g = self.gates
-        d = s - g[self.nearest(s)]
+        if d is None:
+            d = s - g[self.nearest(s)]
         in_slot = abs(d) <= GATE_HALF_M
         plate = PLATE * self.lift
         out = abs(d) - GATE_HALF_M
@@ -199,50 +205,52 @@ class LeverMechanism(Mechanism):
             if past > 0.0:
                 f += K_STOP * past * side
                 k += K_STOP
-        fric = self.friction if h >= PLATE * self.lift or not in_slot else 0.0
+        fric = self.friction if h >= plate or not in_slot else 0.0
         return f, k, fric
 
     # ---- the step ----
     def step(self, tool: Tool):
-        loc = self.local(tool.p)
-        if tool.grip_force <= 0.0 and not self.grip.engaged and not self.awake:
+        grip = self.grip
+        if tool.grip_force <= 0.0 and not grip.engaged and not self.awake:
             self._track(self.h, tool.dt)
             return None  # not held, at rest: nothing moves
-        held = self.grip.update(tool, loc, (self.s, 0.0, self.h),
-                                between=self.grip.engaged or self.grip_width(tool) is not None)
+        loc = self.local(tool.p)
+        s, h = self.s, self.h
+        held = grip.update(tool, loc, (s, 0.0, h), between=grip.engaged or self.grip_width(tool) is not None)
         dt = tool.dt
-        b_h = self.drawn["lift_damping_per_n"] * self.unlock
-        b_s = self.drawn["lateral_damping_n_s_m"]
-        h_before = self.h
+        drawn = self.drawn
+        b_h = drawn["lift_damping_per_n"] * self.unlock
+        b_s = drawn["lateral_damping_n_s_m"]
+        h_before = h
+        d = s - self.gates[self.nearest(s)]  # s does not change before resist_s: one gate look-up for both
         if held:
-            kx, ky, kz = self.grip.stiffness(tool)
-            tx, ty, tz = self.grip.target(loc)
-            f_h, k_h = self.resist_h(self.s, self.h)
-            self.h = implicit_step(self.h, kz * (tz - self.h), kz, f_h, k_h, b_h, dt)
-            f_s, k_s, fric = self.resist_s(self.s, self.h)
-            self.s = implicit_step(self.s, kx * (tx - self.s), kx, f_s, k_s, b_s, dt, fric)
-            force = [kx * (tx - self.s), ky * (ty - 0.0), kz * (tz - self.h)]
-            force = self.grip.limit(tool, force, loc, (self.s, 0.0, self.h))
+            kx, ky, kz = grip.stiffness(tool)
+            tx, ty, tz = grip.target(loc)
+            f_h, k_h = self.resist_h(s, h, d)
+            h = self.h = implicit_step(h, kz * (tz - h), kz, f_h, k_h, b_h, dt)
+            f_s, k_s, fric = self.resist_s(s, h, d)
+            s = self.s = implicit_step(s, kx * (tx - s), kx, f_s, k_s, b_s, dt, fric)
+            force = grip.limit(tool, [kx * (tx - s), ky * (ty - 0.0), kz * (tz - h)], loc, (s, 0.0, h))
             self.awake = False
             wrench = self.wrench(-force[0], -force[1], -force[2])
         else:
-            f_h, k_h = self.resist_h(self.s, self.h)
-            self.h = implicit_step(self.h, 0.0, 0.0, f_h, k_h, b_h, dt)
-            f_s, k_s, fric = self.resist_s(self.s, self.h)
-            s_before = self.s
-            self.s = implicit_step(self.s, 0.0, 0.0, f_s, k_s, b_s, dt, fric)
-            self.awake = abs(self.h - h_before) > 1e-9 or abs(self.s - s_before) > 1e-9
+            f_h, k_h = self.resist_h(s, h, d)
+            h = self.h = implicit_step(h, 0.0, 0.0, f_h, k_h, b_h, dt)
+            f_s, k_s, fric = self.resist_s(s, h, d)
+            s_before = s
+            s = self.s = implicit_step(s, 0.0, 0.0, f_s, k_s, b_s, dt, fric)
+            self.awake = abs(h - h_before) > 1e-9 or abs(s - s_before) > 1e-9
             wrench = None
         self._track(h_before, dt)
         self.in_contact = held
         return wrench
 
     def _track(self, h_before: float, dt: float) -> None:
-        if self.h > self.max_h:
-            self.max_h = self.h
-        seat = SEATED * self.lift
-        if h_before >= seat > self.h:
-            speed = (h_before - self.h) / dt
+        h = self.h
+        if h > self.max_h:
+            self.max_h = h
+        if h_before > h and h_before >= SEATED * self.lift > h:
+            speed = (h_before - h) / dt
             if speed > self.seat_speed:
                 self.seat_speed = speed
         if self.fault == "abrupt_release" and not self._released and self.target is not None:

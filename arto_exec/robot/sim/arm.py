@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv
 
 from ...planning.ur5e import QD_MAX, shared_model
 
@@ -21,7 +22,7 @@ SERVO_OMEGA_PER_SQRT_GAIN = 2.0  # gain 300 -> 35 rad/s: at rest again ~0.1 s af
 TWIST_LAG_S = 0.008  # joint-servo lag of the actual TCP twist behind the force-mode command
 STOP_TIME_S = 0.03  # deceleration time constant of servo_stop / force_mode_stop / protective stop
 QD_LIMIT = float(np.min(QD_MAX))  # the UR5e limits are the same on every joint (180 deg/s)
-JINV_REFRESH = 16  # cycles between Jacobian inversions (the arm moves < 0.2 mrad meanwhile)
+JINV_REFRESH = 16  # cycles between Jacobian refreshes (the arm moves < 0.2 mrad meanwhile)
 DLS_LAMBDA = 1e-3  # damped least squares near singularities
 _DLS = DLS_LAMBDA**2 * np.eye(6)
 # joint placements, then the one frame the simulator needs: cheaper than framesForwardKinematics + data.oMf[fid]
@@ -74,7 +75,10 @@ class Arm:
 
     def _refresh_jinv(self) -> None:
         J = pin.computeFrameJacobian(self.model, self.data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        self._jinv = J.T @ np.linalg.inv(J @ J.T + _DLS)
+        # J^T (J J^T + damping)^-1 = ((J J^T + damping)^-1 J)^T: one Cholesky solve (LAPACK dposv), ~2.5x cheaper
+        # than inv (its Python-side overhead dominates at 6x6); the damped matrix is positive definite
+        _, x, info = dposv(J @ J.T + _DLS, J)
+        self._jinv = x.T if info == 0 else np.linalg.solve(J @ J.T + _DLS, J).T
         self._jinv_age = 0
 
     def jacobian_condition(self) -> float:

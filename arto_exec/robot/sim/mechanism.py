@@ -215,7 +215,8 @@ class PadGrip:
     def limit(self, tool: Tool, force: list[float], tool_local: tuple, handle: tuple) -> list[float]:
         """Clip the pad force at the friction limit, moving the anchor (slip)."""
         fmax = self.force_limit(tool)
-        n = math.sqrt(force[0] ** 2 + force[1] ** 2 + force[2] ** 2)
+        f0, f1, f2 = force
+        n = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
         if n > fmax:
             s = fmax / n
             k = self.stiffness(tool)
