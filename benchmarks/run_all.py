@@ -64,15 +64,21 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller counts (a few minutes instead of ~15)")
     ap.add_argument("--out", type=Path, help="also write the JSON here")
+    ap.add_argument("--data-root", help="simulated <type>/train and <type>/test folders (arto_exec.learn.reproduce): "
+                    "the validation benchmark then runs on them with the shipped models (default: toy buttons)")
+    ap.add_argument("--minirocket-python", help="interpreter with aeon, for the MiniRocket baseline")
     args = ap.parse_args()
     q = args.quick
+    validation = ["benchmarks/validation.py", "--latency-n", "50" if q else "200"]
+    validation += ["--data-root", args.data_root] if args.data_root else ["--synthetic"]
+    validation += ["--minirocket-python", args.minirocket_python] if args.minirocket_python else []
     result: dict = {
         "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count()},
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         "planning": run_json(["benchmarks/planning.py", "--repeats", "1" if q else "3"], 1800),
         "simulator": run_json(["benchmarks/simulator.py", "--count", "200" if q else "1000"], 1800),
         "sim_vs_real": run_json(["benchmarks/sim_vs_real.py"], 600),
-        "validation": run_json(["benchmarks/validation.py", "--synthetic", "--latency-n", "50" if q else "200"], 1800),
+        "validation": run_json(validation, 3600),
     }
     with tempfile.TemporaryDirectory() as tmp:
         result["end_to_end"] = [end_to_end(p, Path(tmp)) for p in sorted((REPO / "procedures").glob("*.yaml"))]
