@@ -67,8 +67,9 @@ TYPE_DEFAULTS: dict[str, dict[str, Any]] = {
              # six classes told apart by the count of detent ripples: patience 25 stopped at epoch 46 (F1 0.967,
              # 5.5 % INCONCLUSIVE); 120 epochs, patience 40: F1 0.972, 2.3 %. With fine detents (log-uniform
              # spacing) a stiff detent twists the pads by a whole detent: unweighted 3 false passes of 298,
-             # failures weighted 1.5x none (F1 0.972, 4.3 % INCONCLUSIVE), 2x none (0.977, 4.7 %), 3x none (9.8 %)
-             "training": {"epochs": 120, "patience": 40, "false_pass_weight": 2.0}},
+             # failures weighted 1.5x none (F1 0.972, 4.3 % INCONCLUSIVE), 2x none (0.977, 4.7 %), 3x none (9.8 %);
+             # on 3000 recordings (reproduce.COUNTS) 2x passed 2, 3x none (F1 0.983, 1.5 %)
+             "training": {"epochs": 120, "patience": 40, "false_pass_weight": 3.0}},
     "flap": {"success_classes": [2], "target_length": 1800, "scaling": "standard"},
     "ldg": {"success_classes": [3], "target_length": 3000, "scaling": "standard"},
     "speedbrake": {"success_classes": [3], "target_length": 1800, "scaling": "standard"},

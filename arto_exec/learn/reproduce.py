@@ -1,6 +1,6 @@
 """Rebuild the shipped models from simulator data: simulate -> train -> evaluate on a fresh seed -> models/<type>.
 
-    .venv/bin/python -m arto_exec.learn.reproduce --work /tmp/arto_data [--types button,knob] [--count 1500]
+    .venv/bin/python -m arto_exec.learn.reproduce --work /tmp/arto_data [--types button,knob] [--count N]
     .venv/bin/python -m arto_exec.learn.reproduce --check        # are the shipped models from today's simulator?
 
 Training data uses seed 1000 + type index, the test set 2000 + index (never used in training), both
@@ -34,6 +34,10 @@ TUNING: dict[str, dict[str, Any]] = {
     "ldg": {"target_length": 4200},
     "speedbrake": {"target_length": 4400},
 }
+# Training recordings per type (``--count`` overrides): button and knob abstained on 3.3 % and 3.7 % of fresh
+# recordings when trained on 1500, 1.2 % and 1.5 % on 3000 (docs/validators.md)
+COUNTS: dict[str, int] = {"button": 3000, "knob": 3000}
+DEFAULT_COUNT = 1500
 REPO = Path(__file__).resolve().parents[2]
 TRAIN_SEED_BASE, TEST_SEED_BASE = 1000, 2000
 SIMULATE_TRIES = 3
@@ -107,7 +111,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arto_exec.learn.reproduce")
     ap.add_argument("--work", type=Path, help="folder for the simulated data (outside the repo)")
     ap.add_argument("--types", default=",".join(TYPES))
-    ap.add_argument("--count", type=int, default=1500, help="training recordings per type (60/20/20 inside)")
+    ap.add_argument("--count", type=int, help="training recordings per type (60/20/20 inside; default: COUNTS, "
+                    f"else {DEFAULT_COUNT})")
     ap.add_argument("--test-count", type=int, default=600)
     ap.add_argument("--workers", type=int, default=2, help="simulation worker processes")
     ap.add_argument("--models", type=Path, default=REPO / "models")
@@ -134,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
                 if prov is None or prov["simulator_sources"]["sha256"] != now:
                     raise SystemExit(f"{d}: not simulated from the current simulator sources; simulate again")
         else:
-            simulate(name, args.count, train_seed, train_dir, args.workers)
+            simulate(name, args.count or COUNTS.get(name, DEFAULT_COUNT), train_seed, train_dir, args.workers)
             simulate(name, args.test_count, test_seed, test_dir, args.workers)
         train = json.loads(_cli("train", "--component", name, "--data", str(train_dir), "--out",
                                 str(args.models / name), "--seed", "0", "--threads", "2", *tuning_args(name),
