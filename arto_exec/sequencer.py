@@ -303,9 +303,9 @@ class Sequencer:
         fig = res.evidence.get("figure")
         if fig:  # the validator names its figure inside evidence_dir; the record wants run-relative paths
             res.evidence["figure"] = f"evidence/{Path(fig).name}"
-        self._judge_verdict(res, v, comp, ct, step)
-        negative = step.expect == "failure" or res.expected_class != ct.success_class(
-            comp, step.action, step.args, res.state_before)
+        success = ct.success_class(comp, step.action, step.args, res.state_before)
+        self._judge_verdict(res, v, comp, ct, step, success)
+        negative = step.expect == "failure" or res.expected_class != success
         failure = program_failure(self._last_recording, negative_test=negative)
         if failure and res.outcome is Outcome.FAIL:
             res.cause = f"{res.cause}; the actuation program saw it too: {failure}"
@@ -315,13 +315,13 @@ class Sequencer:
             res.abstain_reason = f"actuation program: {failure}"
             res.cause = f"{res.abstain_reason} (validator: {said}, overruled)"
 
-    def _judge_verdict(self, res: StepResult, v: Verdict, comp: Component, ct: ComponentType, step: Step) -> None:
+    def _judge_verdict(self, res: StepResult, v: Verdict, comp: Component, ct: ComponentType, step: Step,
+                       success: int) -> None:
         if v.abstain_reason is not None or v.class_index is None:
             res.outcome = Outcome.INCONCLUSIVE
             res.abstain_reason = v.abstain_reason or "no class predicted"
             res.cause = f"validator abstained: {res.abstain_reason}"
             return
-        success = ct.success_class(comp, step.action, step.args, res.state_before)
         if step.expect == "failure":
             ok = v.class_index != success
         else:

@@ -165,7 +165,8 @@ def evaluate_folder(validator: Any, items: list[tuple[Path, Recording]], ctype: 
 def with_program_evidence(recs: list[Recording], y: np.ndarray, pred: np.ndarray, commanded: np.ndarray
                           ) -> dict[str, Any]:
     """The verdicts as ``arto-exec run`` gives them: a recording whose actuation program reported a failure by its
-    own sensors (``notes.failure``) is never passed (the sequencer's rule). ``flagged_successes``: recordings the
+    own sensors (``notes.failure`` / ``notes.untested``) is never passed (the sequencer's rule; every recording here
+    was commanded to succeed). ``flagged_successes``: recordings the
     program flagged although the action succeeded (they become INCONCLUSIVE at run time)."""
     from ..runinfo import program_failure
     from .metrics import ABSTAIN, false_passes
@@ -229,7 +230,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
             outcome = Outcome.PASS if verdict.class_index in success else Outcome.FAIL
         else:
             outcome = Outcome.PASS if verdict.class_index == expected else Outcome.FAIL
-        failure = program_failure(rec)
+        # a failure class given with --expected is a negative test: a program-reported failure supports it
+        failure = program_failure(rec, negative_test=expected != UNKNOWN_COMMAND and expected not in success)
         reason = verdict.abstain_reason
         if failure and outcome is not Outcome.FAIL:  # as in a run: the program's own evidence is never passed
             outcome, reason = Outcome.INCONCLUSIVE, f"actuation program: {failure}"
