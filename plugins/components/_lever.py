@@ -106,10 +106,6 @@ class LeverMechanism(Mechanism):
             k += 1
         return best
 
-    def slot(self, s: float) -> int | None:
-        k = self.nearest(s)
-        return k if abs(s - self.gates[k]) <= GATE_HALF_M else None
-
     def grip_width(self, tool: Tool):
         u, v, w = self.local(tool.p)
         if abs(u - self.s) < 0.01 and abs(v) < 0.5 * self.drawn["handle_width_m"] + 0.002 and abs(w - self.h) < 0.01:
@@ -452,4 +448,3 @@ def actuate_lever(ctx: Any, *, force: float, lift: float, lateral_force: float, 
                           f"{1e3 * lift:.1f} mm)")
     elif moved < SHORT_TRAVEL * abs(dx):
         prog.note(failure=f"the lever travelled {1e3 * moved:.1f} mm of the {1e3 * abs(dx):.1f} mm to its target")
-

@@ -23,9 +23,10 @@ The rotational admittance and the damping map away from 0.005 are assumptions (n
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
+
+from . import kernels as K
 
 FREE_SPEED_PER_N = 1.5e-3  # m/s per N at the default damping
 FREE_SPEED_PER_NM = 3.0  # rad/s per N m at the default damping (assumption)
@@ -38,9 +39,6 @@ ESTIMATE_LAG_S = (0.15, 0.3)  # slow low-pass of the controller's wrench estimat
 ESTIMATE_FAST_S = 0.015  # ... and its fast part: the real TCP slows within ~50 ms of touching (ATC_5 2N, 0.92 s)
 ESTIMATE_FAST_SHARE = (0.5, 0.65)  # share of the fast part
 START_LATENCY_S = (0.0, 0.16)  # force mode starts moving after this (ATC_5: 0.16 s, AUTOBRAKE: none)
-
-
-ZERO6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def damping_rate(damping: float) -> float:
@@ -60,15 +58,10 @@ def rotvec_matrix(rx: float, ry: float, rz: float) -> tuple[float, ...]:
             kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v)
 
 
-def _admit(v: float, k: float, target: float, estimate: float, den: float, limit: float) -> float:
-    """One compliant axis, one step of dv/dt = k (w_target - w_est) - C v (linearly implicit), speed-limited."""
-    v = (v + k * (target + estimate)) / den
-    lim = abs(limit)
-    return lim if v > lim else (-lim if v < -lim else v)
-
-
 class ForceMode:
-    """One force-mode controller. The robot feeds it the commands and, each cycle, the wrench it measures."""
+    """One force-mode controller. The robot feeds it the commands and, each cycle, the wrench it measures; the law
+    itself runs compiled (``kernels.force_twist``, called by ``Arm.force_cycle``) on the state arrays ``fs``
+    (scalars) and ``fv`` (6-vectors)."""
 
     def __init__(self, rng: np.random.Generator | None = None, *, delay_cycles: int | None = None,
                  estimate_gain: float = 1.0, estimate_offset: np.ndarray | None = None,
@@ -78,41 +71,53 @@ class ForceMode:
         self.delay_cycles = int(delay_cycles)
         if estimate_lag_s is None:
             estimate_lag_s = float(rng.uniform(*ESTIMATE_LAG_S)) if rng else float(np.mean(ESTIMATE_LAG_S))
-        self.estimate_lag_s = float(estimate_lag_s)
         if start_latency_s is None:
             start_latency_s = float(rng.uniform(*START_LATENCY_S)) if rng else 0.0
         self.start_latency_s = float(start_latency_s)
-        self._latency_left = 0.0
-        self.fast_share = float(rng.uniform(*ESTIMATE_FAST_SHARE)) if rng else float(np.mean(ESTIMATE_FAST_SHARE))
-        self._est = [0.0] * 6
-        self._est_fast = [0.0] * 6
-        self._settled = True
-        self._kf = FREE_SPEED_PER_N * damping_rate(DEFAULT_DAMPING)
-        self._kt = FREE_SPEED_PER_NM * damping_rate(DEFAULT_DAMPING)
+        fast_share = float(rng.uniform(*ESTIMATE_FAST_SHARE)) if rng else float(np.mean(ESTIMATE_FAST_SHARE))
+        fs = self.fs = np.zeros(K.FS_SIZE)
+        fv = self.fv = np.zeros((K.FV_ROWS, 6))
         # the controller regulates on its own wrench estimate: F/T gain error and offset (force accuracy ~4 N)
-        self.estimate_gain = float(estimate_gain)
-        self.estimate_offset = [0.0] * 6 if estimate_offset is None else [float(v) for v in estimate_offset]
-        self.damping = DEFAULT_DAMPING
-        self.gain_scaling = 1.0
+        fs[K.FS_GAIN] = float(estimate_gain)
+        fs[K.FS_FAST_SHARE] = fast_share
+        fs[K.FS_LAG] = float(estimate_lag_s)
+        fs[K.FS_SETTLED] = 1.0
+        fs[K.FS_KF] = FREE_SPEED_PER_N * damping_rate(DEFAULT_DAMPING)
+        fs[K.FS_KT] = FREE_SPEED_PER_NM * damping_rate(DEFAULT_DAMPING)
+        fs[K.FS_DAMPING] = DEFAULT_DAMPING
+        fs[K.FS_GAIN_SCALING] = 1.0
+        fs[[K.FS_FAST_S, K.FS_C_MIN, K.FS_C_SLOPE, K.FS_HOLD_GAIN]] = (ESTIMATE_FAST_S, C_MIN, C_SLOPE, HOLD_GAIN)
+        if estimate_offset is not None:
+            fv[K.FV_OFFSET] = [float(v) for v in estimate_offset]
+        # the wrench of the last delay_cycles + 1 cycles, oldest next (zeros: nothing was touched before)
+        self.delay = np.zeros((self.delay_cycles + 1, 6))
+        self.fR = np.eye(3)
         self.active = False
         self.force_cap: float | None = None  # fault: the controller delivers at most this force per axis
-        self._delay: deque = deque(maxlen=self.delay_cycles + 1)
-        self._v = [0.0] * 6
         self._frame_key: list | None = None
-        self._o = (0.0, 0.0, 0.0)
-        self._R = rotvec_matrix(0.0, 0.0, 0.0)
-        self._cmd = ((0,) * 6, [0.0] * 6, [0.0] * 6)  # the program's (selection, wrench, limits)
-        self._eff_sel: tuple = (0,) * 6
-        self._ref = [0.0] * 3
+        self._sel: tuple | None = None  # the selection the hold reference was captured for
+        self._wr: list | None = None
+        self._lim: list | None = None
+
+    # settings and facts, kept in the state array the kernel reads
+    damping = property(lambda self: float(self.fs[K.FS_DAMPING]),
+                       lambda self, v: self.fs.__setitem__(K.FS_DAMPING, float(v)))
+    gain_scaling = property(lambda self: float(self.fs[K.FS_GAIN_SCALING]),
+                            lambda self, v: self.fs.__setitem__(K.FS_GAIN_SCALING, float(v)))
+    estimate_gain = property(lambda self: float(self.fs[K.FS_GAIN]))
+    estimate_lag_s = property(lambda self: float(self.fs[K.FS_LAG]))
+    fast_share = property(lambda self: float(self.fs[K.FS_FAST_SHARE]))
+    estimate_offset = property(lambda self: self.fv[K.FV_OFFSET].tolist())
 
     # ---- commands --------------------------------------------------------------------------------------------
     def command(self, task_frame, selection, wrench, limits) -> None:
         key = list(task_frame)
+        fv = self.fv
         if key != self._frame_key:
             self._frame_key = key
-            self._o = tuple(float(v) for v in key[:3])
-            self._R = rotvec_matrix(*(float(v) for v in key[3:6]))
-            self._eff_sel = None  # recapture the hold reference in the new frame
+            fv[K.FV_REF_ORIGIN, 3:6] = [float(v) for v in key[:3]]
+            self.fR = np.array(rotvec_matrix(*(float(v) for v in key[3:6]))).reshape(3, 3)
+            self._sel = None  # recapture the hold reference in the new frame
         sel = tuple(selection)
         wrench = list(wrench)
         if self.force_cap is not None:
@@ -120,104 +125,28 @@ class ForceMode:
             for i in range(3):
                 if abs(wrench[i]) > cap:
                     wrench[i] = math.copysign(cap, wrench[i])
-        limits = list(limits)
         if not self.active:
-            self._v = [0.0] * 6
-            self._eff_sel = None
-            self._latency_left = self.start_latency_s
-        self._cmd = (sel, wrench, limits)
+            fv[K.FV_V] = 0.0
+            self._sel = None
+            self.fs[K.FS_LATENCY_LEFT] = self.start_latency_s
+        if sel != self._sel:  # the axes that turn non-compliant hold where they are at the next cycle
+            self._sel = sel
+            fv[K.FV_SELECTION] = [1.0 if v else 0.0 for v in sel]
+            self.fs[K.FS_NEED_REF] = 1.0
+        if wrench != self._wr:
+            self._wr = wrench
+            fv[K.FV_WRENCH] = wrench
+        limits = list(limits)
+        if limits != self._lim:
+            self._lim = limits
+            fv[K.FV_LIMITS] = limits
         self.active = True
 
     def stop(self) -> None:
         self.active = False
-        self._v = [0.0] * 6
+        self.fv[K.FV_V] = 0.0
 
     # ---- the control law -------------------------------------------------------------------------------------
-    def twist(self, p: tuple, w_true, dt: float) -> tuple:
-        """Commanded TCP twist (base frame) for this cycle, from the wrench measured ``delay`` cycles ago.
-
-        Written out per axis (no loops, no numpy): it runs every 2 ms cycle, and 6-vectors cost more in numpy."""
-        delay = self._delay
-        w0, w1, w2, w3, w4, w5 = w_true
-        quiet = not (w0 or w1 or w2 or w3 or w4 or w5)
-        if quiet and self._settled:
-            fx = fy = fz = tx = ty = tz = 0.0  # nothing touched for a while: the estimate has decayed to zero
-            delay.append(ZERO6)
-        else:
-            g = self.estimate_gain
-            o0, o1, o2, o3, o4, o5 = self.estimate_offset
-            delay.append((w0 * g + o0, w1 * g + o1, w2 * g + o2, w3 * g + o3, w4 * g + o4, w5 * g + o5))
-            a = dt / (self.estimate_lag_s + dt)
-            af = dt / (ESTIMATE_FAST_S + dt)
-            d0, d1, d2, d3, d4, d5 = delay[0]
-            e0, e1, e2, e3, e4, e5 = self._est
-            f0, f1, f2, f3, f4, f5 = self._est_fast
-            est = [e0 + (d0 - e0) * a, e1 + (d1 - e1) * a, e2 + (d2 - e2) * a,
-                   e3 + (d3 - e3) * a, e4 + (d4 - e4) * a, e5 + (d5 - e5) * a]
-            fast = [f0 + (d0 - f0) * af, f1 + (d1 - f1) * af, f2 + (d2 - f2) * af,
-                    f3 + (d3 - f3) * af, f4 + (d4 - f4) * af, f5 + (d5 - f5) * af]
-            sh = self.fast_share
-            se = 1.0 - sh
-            e0, e1, e2, e3, e4, e5 = est
-            f0, f1, f2, f3, f4, f5 = fast
-            fx, fy, fz = sh * f0 + se * e0, sh * f1 + se * e1, sh * f2 + se * e2
-            tx, ty, tz = sh * f3 + se * e3, sh * f4 + se * e4, sh * f5 + se * e5
-            self._settled = quiet and max(map(abs, est)) < 1e-6 and max(map(abs, fast)) < 1e-6
-            if self._settled:
-                est = [0.0] * 6
-                fast = [0.0] * 6
-            self._est, self._est_fast = est, fast
-        R0, R1, R2, R3, R4, R5, R6, R7, R8 = self._R
-        ox, oy, oz = self._o
-        px, py, pz = p
-        dx, dy, dz = px - ox, py - oy, pz - oz
-        sel, wr, lim = self._cmd
-        s0, s1, s2, s3, s4, s5 = sel
-        if sel != self._eff_sel:
-            # the axes that turn non-compliant hold where they are now (task-frame coordinates, R^T * base)
-            self._ref = [R0 * dx + R3 * dy + R6 * dz, R1 * dx + R4 * dy + R7 * dz, R2 * dx + R5 * dy + R8 * dz]
-            self._eff_sel = sel
-        if self._latency_left > 0.0:
-            self._latency_left -= dt
-            self._v = [0.0] * 6
-            return ZERO6
-        v0, v1, v2 = self._v[:3]
-        den = 1.0 + dt * damping_rate(self.damping)
-        # the applied wrench is minus the reaction the sensor reports (task-frame axes): w_target - w_est = wr + est
-        if s0 or s1 or s2:
-            kf = self._kf * self.gain_scaling * dt
-            if s0:
-                v0 = _admit(v0, kf, wr[0], R0 * fx + R3 * fy + R6 * fz, den, lim[0])
-            if s1:
-                v1 = _admit(v1, kf, wr[1], R1 * fx + R4 * fy + R7 * fz, den, lim[1])
-            if s2:
-                v2 = _admit(v2, kf, wr[2], R2 * fx + R5 * fy + R8 * fz, den, lim[2])
-        if not (s0 and s1 and s2):
-            r0, r1, r2 = self._ref
-            if not s0:
-                v0 = HOLD_GAIN * (r0 - (R0 * dx + R3 * dy + R6 * dz))
-            if not s1:
-                v1 = HOLD_GAIN * (r1 - (R1 * dx + R4 * dy + R7 * dz))
-            if not s2:
-                v2 = HOLD_GAIN * (r2 - (R2 * dx + R5 * dy + R8 * dz))
-        v3 = v4 = v5 = 0.0  # non-compliant rotation axes hold
-        if s3 or s4 or s5:
-            # torque about the task origin: T + (p - o) x F
-            tx += dy * fz - dz * fy
-            ty += dz * fx - dx * fz
-            tz += dx * fy - dy * fx
-            kt = self._kt * self.gain_scaling * dt
-            v3o, v4o, v5o = self._v[3:]
-            if s3:
-                v3 = _admit(v3o, kt, wr[3], R0 * tx + R3 * ty + R6 * tz, den, lim[3])
-            if s4:
-                v4 = _admit(v4o, kt, wr[4], R1 * tx + R4 * ty + R7 * tz, den, lim[4])
-            if s5:
-                v5 = _admit(v5o, kt, wr[5], R2 * tx + R5 * ty + R8 * tz, den, lim[5])
-        self._v = [v0, v1, v2, v3, v4, v5]
-        return (R0 * v0 + R1 * v1 + R2 * v2, R3 * v0 + R4 * v1 + R5 * v2, R6 * v0 + R7 * v1 + R8 * v2,
-                R0 * v3 + R1 * v4 + R2 * v5, R3 * v3 + R4 * v4 + R5 * v5, R6 * v3 + R7 * v4 + R8 * v5)
-
     def describe(self) -> dict:
         return {"delay_cycles": self.delay_cycles, "estimate_gain": self.estimate_gain,
                 "estimate_lag_s": self.estimate_lag_s, "estimate_fast_share": self.fast_share,

@@ -20,7 +20,7 @@ from .forcemode import ForceMode
 from .mechanism import GRIPPER_FORCE_N, GRIPPER_SPEED_M_S, GRIPPER_STROKE_M, Mechanism, Tool, ToolGeometry
 from .sensor import Clock, FTSensor
 
-ZERO_WRENCH = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+_ZERO = np.zeros(6)  # no contact (never written to)
 _READY_MODES = (SAFETY_NORMAL, SAFETY_REDUCED)
 BROAD_PHASE_CYCLES = 10  # how often the set of mechanisms near the tool is recomputed
 GRIPPER_SQUEEZE = 0.01  # fraction of the stroke the pads compress past first contact
@@ -44,6 +44,7 @@ class SimGripper:
         self.obj = False
         self.active = False
         self.blocked_at: float | None = None
+        self._blocked_width: float | None = None  # width of the part the fingers closed on
 
     # ---- protocol ----
     def activate(self) -> None:
@@ -77,6 +78,8 @@ class SimGripper:
     def advance(self, dt: float, width: float | None) -> None:
         if self.target == self.pos and (self.blocked_at is None or width is not None):
             return
+        if self.blocked_at is not None and width == self._blocked_width and self.target > self.pos:
+            return  # closed on the same part: the fingers stay where it stopped them
         rate = (GRIPPER_SPEED_M_S[0] + self.speed * (GRIPPER_SPEED_M_S[1] - GRIPPER_SPEED_M_S[0])) / GRIPPER_STROKE_M
         if self.target > self.pos:
             new = min(self.target, self.pos + rate * dt)
@@ -85,6 +88,7 @@ class SimGripper:
                 if new >= g_obj:
                     new = max(self.pos, g_obj)
                     self.blocked_at = new
+                    self._blocked_width = width
                     self.obj = True
             self.pos = new
         else:
@@ -145,10 +149,10 @@ class SimRobot:
         self.program_running = True
         self.payload = (0.0, (0.0, 0.0, 0.0))
         self.robot_fault: RobotFaultSchedule | None = None
-        self._w_true = ZERO_WRENCH
+        self._w_true = _ZERO
         self._state: RobotState | None = None
-        self._pose = self.arm.pose()
-        self._reported = self.sensor.read(self._w_true, 0.002)
+        self._pose = self.arm.pose_array()
+        self._reported = self.sensor.read_array(self._w_true, 0.002)
         self.cycles = 0
         self._dts: list[float] = []
 
@@ -175,10 +179,10 @@ class SimRobot:
     def state(self) -> RobotState:
         s = self._state
         if s is None:
-            # the arm replaces (never mutates) its q and qd arrays, so the state can hold them as they are
-            s = self._state = RobotState(self.t, self.arm.q, self.arm.qd, np.array(self._pose),
-                                         np.array(self._reported), self.safety_mode, self.program_running,
-                                         self.connected, self.gripper.pos)
+            # the arm replaces (never mutates) its q and qd arrays, and pose and wrench are new arrays each cycle,
+            # so the state can hold them as they are
+            s = self._state = RobotState(self.t, self.arm.q, self.arm.qd, self._pose, self._reported,
+                                         self.safety_mode, self.program_running, self.connected, self.gripper.pos)
         return s
 
     def reset_timing(self) -> None:
@@ -199,7 +203,7 @@ class SimRobot:
         arm = self.arm
         mode = self.mode
         if mode == "force":
-            arm.step_twist(self.fm.twist(arm.pl, self._w_true, dt), dt)
+            arm.force_cycle(self.fm, self._w_true, dt)
             if self.robot_fault is not None:
                 self.robot_fault.tick(self)
         elif mode == "servo":
@@ -221,22 +225,23 @@ class SimRobot:
             gripper.advance(dt, width)
             tool.grip_force = gripper.grip_force()
             tool.gripper = gripper.pos
-        w = ZERO_WRENCH
+        w = None
         for m in near:
             wm = m.step(tool)
             if wm is not None:
-                w = wm if w is ZERO_WRENCH else [a + b for a, b in zip(w, wm)]
+                w = wm if w is None else [a + b for a, b in zip(w, wm)]
             if m.conditions and m.conditions.get("gripper_opens"):
                 m.conditions["gripper_opens"] = False
                 gripper.release_now()
-        self._w_true = w
+        # a new array each cycle: force mode reads it next cycle, the sensor now
+        w = self._w_true = _ZERO if w is None else np.array(w, dtype=float)
         if repeat and self._state is not None:
             s = self._state
             self._state = RobotState(t, s.q, s.qd, s.tcp_pose, s.tcp_force, self.safety_mode, self.program_running,
                                      self.connected, gripper.pos)
             return
-        self._reported = self.sensor.read(w, dt)
-        self._pose = arm.pose()
+        self._reported = self.sensor.read_array(w, dt)
+        self._pose = arm.pose_array()
         self._state = None
 
     def _nearby(self) -> list[Mechanism]:
@@ -295,7 +300,7 @@ class SimRobot:
 
     def zero_ft_sensor(self) -> None:
         self.sensor.zero_now(self._w_true)
-        self._reported = self.sensor.read(self._w_true, 0.002)
+        self._reported = self.sensor.read_array(self._w_true, 0.002)
         self._state = None
         for m in self._mech_list:
             m.begin_action()

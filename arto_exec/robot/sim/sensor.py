@@ -2,7 +2,8 @@
 
 Every figure below was fitted to the public ARTO recordings in ``../shared/data/arto_real/`` (named by file; the
 data themselves are not part of arto-exec) or is an assumption said to be one. Noise, drift and clock jitter are
-drawn in blocks (vectorised) from the sensor's own generator, so the per-cycle cost is an index and a few adds.
+drawn in blocks (vectorised) from the sensor's own generator; the per-cycle work (a row of the block plus the
+mixed contact wrench) is one compiled call (``kernels.sensor_read``).
 
 Sign convention (UR ``getActualTCPForce``): the reported wrench is what the environment exerts on the tool, in
 base-frame orientation. In ``BUTTON/ATC_5__Butt_2N_800_n10.csv`` the tool z axis points along base -z
@@ -12,8 +13,11 @@ base-frame orientation. In ``BUTTON/ATC_5__Butt_2N_800_n10.csv`` the tool z axis
 from __future__ import annotations
 
 import math
+
 import numpy as np
 from scipy.signal import lfilter
+
+from . import kernels as K
 
 # ---- noise, per base-frame channel Fx, Fy, Fz [N], Tx, Ty, Tz [N m] ------------------------------------------------
 # Detrended idle (pre-contact, force mode running) segments: BUTTON/ATC_5__Butt_1N_800_n0.csv [50:800],
@@ -60,6 +64,7 @@ CROSSTALK_ARM_M = (0.004, 0.018)
 BLOCK = 512
 _CLIP_F = FORCE_RANGE_N * CLIP_FACTOR
 _CLIP_T = TORQUE_RANGE_NM * CLIP_FACTOR
+_CLIP = np.array([_CLIP_F] * 3 + [_CLIP_T] * 3)  # per channel
 
 
 class Clock:
@@ -122,8 +127,7 @@ class FTSensor:
             c = rng.normal(0.0, 1.0, (3, 3))
             m[3:, :3] = c / np.linalg.norm(c) * arm * math.sqrt(3.0)
         self.mix = m
-        self._mix = tuple(tuple(r) for r in m.tolist())
-        self._rows: list = []  # this block's noise rows plus the offset, as floats
+        self._block = np.zeros((BLOCK, 6))  # this block's noise rows plus the offset
         self._raw = np.zeros((BLOCK, 6))  # ... and without the offset
         self._set_offset()
         self._i = BLOCK
@@ -144,49 +148,32 @@ class FTSensor:
         drift = self._drift + np.cumsum(r.standard_normal((BLOCK, 6)) * self._drift_std * math.sqrt(dt), axis=0)
         self._drift = drift[-1].copy()
         self._raw = white + ar + drift
-        self._rows = (self._raw + self._offset_arr).tolist()  # offset added here (a+b = b+a: the same floats)
+        self._block = self._raw + self._offset_arr
         self._i = 0
 
     def _set_offset(self) -> None:
         self._offset_arr = self.bias - self.zero
-        self._rows = (self._raw + self._offset_arr).tolist()
+        self._block = self._raw + self._offset_arr
 
-    def read(self, w, dt: float) -> list:
-        """One reported sample (6 floats) for the true contact wrench ``w`` (6 floats, base frame)."""
+    def read_array(self, w: np.ndarray, dt: float) -> np.ndarray:
+        """One reported sample (a new (6,) array) for the true contact wrench ``w`` ((6,) array, base frame)."""
         i = self._i
         if i >= BLOCK:
             self._refill(dt)
             i = 0
-        row = self._rows[i]
         self._i = i + 1
-        w0, w1, w2, w3, w4, w5 = w
-        if w0 or w1 or w2 or w3 or w4 or w5:
-            # mix @ w written out (a comprehension or numpy costs more for 6 x 6)
-            (a0, a1, a2, a3, a4, a5), (b0, b1, b2, b3, b4, b5), (c0, c1, c2, c3, c4, c5), \
-                (d0, d1, d2, d3, d4, d5), (e0, e1, e2, e3, e4, e5), (f0, f1, f2, f3, f4, f5) = self._mix
-            r0, r1, r2, r3, r4, r5 = row
-            out = [r0 + a0 * w0 + a1 * w1 + a2 * w2 + a3 * w3 + a4 * w4 + a5 * w5,
-                   r1 + b0 * w0 + b1 * w1 + b2 * w2 + b3 * w3 + b4 * w4 + b5 * w5,
-                   r2 + c0 * w0 + c1 * w1 + c2 * w2 + c3 * w3 + c4 * w4 + c5 * w5,
-                   r3 + d0 * w0 + d1 * w1 + d2 * w2 + d3 * w3 + d4 * w4 + d5 * w5,
-                   r4 + e0 * w0 + e1 * w1 + e2 * w2 + e3 * w3 + e4 * w4 + e5 * w5,
-                   r5 + f0 * w0 + f1 * w1 + f2 * w2 + f3 * w3 + f4 * w4 + f5 * w5]
-            if max(out) > _CLIP_T or min(out) < -_CLIP_T:  # the smaller limit: nothing to clip within it
-                for k in range(6):
-                    lim = _CLIP_F if k < 3 else _CLIP_T
-                    if out[k] > lim:
-                        out[k] = lim
-                    elif out[k] < -lim:
-                        out[k] = -lim
-        else:
-            out = row  # never modified in place (below, a copy is)
+        out = np.empty(6)
+        K.sensor_read(self._block, i, self.mix, w, _CLIP, out)
         if self.saturate_channel is not None:
             k = self.saturate_channel
-            out = list(out)
             out[k] = math.copysign(FORCE_RANGE_N if k < 3 else TORQUE_RANGE_NM, out[k] if out[k] != 0 else 1.0)
         if self.nan:
-            out = [math.nan] * 6
+            out[:] = math.nan
         return out
+
+    def read(self, w, dt: float) -> list:
+        """One reported sample (6 floats) for the true contact wrench ``w`` (6 floats, base frame)."""
+        return self.read_array(np.asarray(w, dtype=float), dt).tolist()
 
     def zero_now(self, true_wrench) -> None:
         """zeroFtSensor: the current reading becomes the zero, noise included (the real files start 0.1-0.4 N off
