@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 from arto_exec.recording import Recording
 from arto_exec.signals import analysis
 from arto_exec.signals.augment import add_white_noise, time_dilate, translate
-from arto_exec.signals.cwt import scaleogram
+from arto_exec.signals.cwt import band_scales, scaleogram
 from arto_exec.signals.filters import butter_lowpass
 from arto_exec.signals.frames import wrench_to_tcp
 from arto_exec.signals.length import fit_length, residual_std
@@ -160,6 +160,21 @@ def test_scaleogram_shape_range_and_frequency_of_the_peak():
     assert pywt.scale2frequency("morl", scale) * 500 == pytest.approx(20, rel=0.06)
     assert scaleogram(x, 16, time_pool=8).shape == (16, 125)
     assert not scaleogram(np.ones(100), 8).any()
+
+
+def test_band_scaleogram_rows_span_the_band_and_find_a_slow_oscillation():
+    import pywt
+
+    scales = band_scales(128, (1.0, 30.0))
+    freqs = pywt.central_frequency("morl") * 500.0 / scales
+    assert freqs[0] == pytest.approx(30.0) and freqs[-1] == pytest.approx(1.0)
+    assert np.all(np.diff(freqs) < 0) and np.allclose(freqs[1:] / freqs[:-1], freqs[1] / freqs[0])  # geometric
+    t = np.arange(1500) / 500.0
+    s = scaleogram(np.sin(2 * np.pi * 2.5 * t), 128, band_hz=(1.0, 30.0))
+    row = int(np.argmax(s[:, 500:1000].mean(axis=1)))
+    assert freqs[row] == pytest.approx(2.5, rel=0.06)  # below the 3.2 Hz that scales 1..128 reach
+    with pytest.raises(ValueError, match="CWT band"):
+        band_scales(16, (30.0, 1.0))
 
 
 # ---- augmentation ------------------------------------------------------------------------------------------------

@@ -24,10 +24,16 @@ COMMON: dict[str, Any] = {
     # and the lock of a lever, at once; two layers (190 samples) could not tell one throw from two. The first
     # stride of 20 samples (40 ms) is below the 30 Hz filter's time scale and halves the training time of stride 10.
     "conv": [[16, 40, 20], [32, 20, 5], [64, 20, 4]],
-    "conv2d": [[8, [5, 5], [2, 2]], [16, [3, 3], [2, 2]]],
+    # 2D branches (scaleograms): three layers with BatchNorm. Measured on 1500 simulated buttons, 12 epochs: the
+    # two-layer stack without BatchNorm on scales 1..128 collapsed to one class; on the 1-30 Hz band it reached
+    # 0.73 accuracy, three layers 0.78, three layers with BatchNorm 0.95 (scaleograms are positive and peak-
+    # normalised: without it the first layers barely train)
+    "conv2d": [[16, [7, 7], [2, 2]], [32, [5, 5], [2, 2]], [64, [3, 3], [2, 2]]],
+    "batch_norm_2d": True,
+    "cwt_band_hz": [1.0, 30.0],  # the scaleograms' frequency band (the 30 Hz filter's pass band, down to 1 Hz)
     "dense": [64, 16],
     "global_pool": "maxmean",  # "max" (the paper's GlobalMaxPooling) | "maxmean" (max and mean side by side)
-    "batch_norm": False,
+    "batch_norm": False,  # 1D branches
     "ff_dense": [128, 64, 16],
     "ff_pool": 10,
     "dropout": 0.3,
@@ -127,7 +133,8 @@ def branch_specs(cfg: dict[str, Any]) -> list[BranchSpec]:
         return BranchSpec("1d", tuple(ch.index(n) for n in names), conv, **pooling)
 
     def b2(names):
-        return BranchSpec("2d", tuple(sch.index(n) for n in names), conv2d, **pooling)
+        return BranchSpec("2d", tuple(sch.index(n) for n in names), conv2d, global_pool=pooling["global_pool"],
+                          batch_norm=bool(cfg.get("batch_norm_2d", False)))
 
     arch = cfg["architecture"]
     if arch == "ff":

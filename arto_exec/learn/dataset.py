@@ -88,8 +88,9 @@ def scaleogram_stack(X: np.ndarray, cfg: dict[str, Any]) -> np.ndarray | None:
     if cfg["architecture"] not in ("2d", "hybrid"):
         return None
     idx = [list(cfg["channels"]).index(c) for c in scaleogram_channels(cfg)]
-    return np.stack([[scaleogram(x[i], cfg["scales"], time_pool=cfg["time_pool"]) for i in idx] for x in X]
-                    ).astype(np.float32)
+    band = cfg.get("cwt_band_hz")  # absent in configurations older than the band: scales 1..n
+    return np.stack([[scaleogram(x[i], cfg["scales"], time_pool=cfg["time_pool"], band_hz=band) for i in idx]
+                     for x in X]).astype(np.float32)
 
 
 def tensors(X: np.ndarray, S: np.ndarray | None) -> tuple[torch.Tensor, torch.Tensor | None]:
