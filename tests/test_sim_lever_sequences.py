@@ -102,3 +102,32 @@ def test_a_grasp_on_nothing_is_inconclusive_and_moves_nothing(component, positio
     assert "gripper closed without detecting" in res.cause
     assert robot.mechanisms[component].state() == state_before
 
+
+
+def test_a_lever_that_left_its_gate_a_hair_below_the_plate_is_labelled_by_where_it_went():
+    """Ground truth once called a speed brake "not unlocked" (class 0) after it slid from RET to FULL over the chamfer
+    7 µm below the plate's top (seen in a simulated overshoot): the label now says it skipped the middle state."""
+    import numpy as np
+
+    from arto_exec.plugins import get_plugins
+    from arto_exec.robot.sim import datagen
+    from arto_components._lever import PLATE
+
+    ct = get_plugins().component_types["speedbrake"]
+    scene = datagen.make_scene(ct, np.random.default_rng(4), fault=None, intent_class=3)
+    comp = scene.component
+    comp.state = "RET"
+    mech = ct.mechanism(comp, np.random.default_rng(5), None)
+    mech.reset_trackers()
+    lift, full = mech.lift, mech.gates[2]
+    for s, h in [(0.0, 0.5 * lift), (0.0, 0.849 * lift), (0.5 * full, 0.849 * lift), (full, 0.849 * lift),
+                 (full, 0.0)]:
+        h_before = mech.h
+        mech.s, mech.h = s, h
+        mech._track(h_before, 0.002)
+    assert mech.max_h < PLATE * lift and mech.state() == "FULL"
+    assert mech.label("set", {"position": "1/2"}, "RET") == 2  # moved too far: skipped the middle state
+    mech.reset_trackers()  # a lever that stays in its slot below the plate is still "not unlocked"
+    mech.h = 0.8 * lift
+    mech._track(0.0, 0.002)
+    assert mech.label("set", {"position": "RET"}, "FULL") == 0

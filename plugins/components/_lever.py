@@ -245,6 +245,9 @@ class LeverMechanism(Mechanism):
         h = self.h
         if h > self.max_h:
             self.max_h = h
+        travel = abs(self.s - self.s_start)
+        if travel > self.max_travel:
+            self.max_travel = travel
         if h_before > h and h_before >= SEATED * self.lift > h:
             speed = (h_before - h) / dt
             if speed > self.seat_speed:
@@ -269,11 +272,14 @@ class LeverMechanism(Mechanism):
     def reset_trackers(self) -> None:
         self.s_start = self.s
         self.max_h = self.h
+        self.max_travel = 0.0
         self.seat_speed = 0.0
         self._released = False
 
     def unlocked(self) -> bool:
-        return self.max_h >= PLATE * self.lift
+        """Cleared its gate: rose to the plate's top, or left its slot sideways (it can only have risen clear of the
+        walls for that; a lever that slid over the chamfer a few µm below the top still moved)."""
+        return self.max_h >= PLATE * self.lift or self.max_travel > GATE_HALF_M + WALL_M
 
     def label(self, action, args, state_before) -> int:
         start = self.names.index(str(state_before))
@@ -312,7 +318,7 @@ class LeverMechanism(Mechanism):
         return {"fault": self.fault, **self.drawn, "unlock_force_true_n": self.unlock, "lift_m": self.lift,
                 "friction_n": self.friction, "detent_force_n": self.detent, "spring_force_n": self.spring,
                 "gates_true_m": list(self.gates), "obstacle_m": self.obstacle,
-                "max_lift_m": self.max_h, "seat_speed_m_s": self.seat_speed,
+                "max_lift_m": self.max_h, "max_travel_m": self.max_travel, "seat_speed_m_s": self.seat_speed,
                 **({"force_cap_n": self.conditions["force_cap_n"]} if "force_cap_n" in self.conditions else {})}
 
 
