@@ -131,3 +131,9 @@ def test_a_lever_that_left_its_gate_a_hair_below_the_plate_is_labelled_by_where_
     mech.h = 0.8 * lift
     mech._track(0.0, 0.002)
     assert mech.label("set", {"position": "RET"}, "FULL") == 0
+    mech.reset_trackers()  # ... and so is one that slid onto its own chamfer and fell back into the slot
+    for s, h in [(full - 0.004, 0.84 * lift), (full, 0.0)]:
+        h_before = mech.h
+        mech.s, mech.h = s, h
+        mech._track(h_before, 0.002)
+    assert mech.state() == "FULL" and mech.label("set", {"position": "RET"}, "FULL") == 0

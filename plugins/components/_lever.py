@@ -245,7 +245,7 @@ class LeverMechanism(Mechanism):
         h = self.h
         if h > self.max_h:
             self.max_h = h
-        travel = abs(self.s - self.s_start)
+        travel = abs(self.s - self._gate_start)
         if travel > self.max_travel:
             self.max_travel = travel
         if h_before > h and h_before >= SEATED * self.lift > h:
@@ -271,15 +271,17 @@ class LeverMechanism(Mechanism):
 
     def reset_trackers(self) -> None:
         self.s_start = self.s
+        self._gate_start = self.gates[self.nearest(self.s)]  # the centre of the slot it starts in
         self.max_h = self.h
         self.max_travel = 0.0
         self.seat_speed = 0.0
         self._released = False
 
     def unlocked(self) -> bool:
-        """Cleared its gate: rose to the plate's top, or left its slot sideways (it can only have risen clear of the
-        walls for that; a lever that slid over the chamfer a few µm below the top still moved)."""
-        return self.max_h >= PLATE * self.lift or self.max_travel > GATE_HALF_M + WALL_M
+        """Cleared its gate: rose to the plate's top, or got past its slot's chamfer onto the plate (a lever the
+        plate carries a few µm below its top has cleared the gate too; one that slid onto its own chamfer and fell
+        back has not)."""
+        return self.max_h >= PLATE * self.lift or self.max_travel > GATE_HALF_M + CHAMFER_M
 
     def label(self, action, args, state_before) -> int:
         start = self.names.index(str(state_before))
