@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from arto_exec.cli import main
+from arto_exec.learn.dataset import scaleogram_stack, tensors
 from arto_exec.learn.gradcam import grad_cam
 from arto_exec.learn.plugin import validator_for
 from test_learn_synth import button, data_set
@@ -64,8 +65,6 @@ def test_scaleogram_model_reloads_and_explains_in_2d(arch, models, tmp_path):
     assert verdict.class_index == 1
     assert (tmp_path / "p1.gradcam.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     prep = v.analyse([rec], [1])[0].prep
-    from arto_exec.learn.dataset import scaleogram_stack, tensors
-
     xt, st = tensors(v.model.scaler.transform(prep.x)[None], scaleogram_stack(prep.x[None], v.cfg))
     cams, _ = grad_cam(v.model.net, xt, st, 1)
     maps_2d = [c for c in cams if c.kind == "2d"]

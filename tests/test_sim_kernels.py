@@ -70,8 +70,10 @@ def test_twist_tracking_moves_the_tcp_along_the_commanded_twist(arm):
     arm.q = np.deg2rad([-90.0, -100.0, 110.0, -100.0, -90.0, 0.0])
     arm.update()
     p0, R0 = arm.p, arm.R
+    cmd = np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
     for _ in range(500):  # 1 s at 10 mm/s along base x, no rotation
-        arm.step_twist([0.01, 0.0, 0.0, 0.0, 0.0, 0.0], 0.002)
+        K.arm_twist(arm.q, arm.qd, cmd, arm.kin, arm.st, arm.out, arm.par, 0.002)
+    arm.unpack()
     d = arm.p - p0
     assert 0.0095 < d[0] < 0.0100  # the first-order lag costs TWIST_LAG_S of travel
     assert np.abs(d[1:]).max() < 2e-5

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 
 from ...planning.ur5e import QD_MAX, shared_model
 from . import kernels as K
@@ -88,19 +87,9 @@ class Arm:
     def R(self) -> np.ndarray:
         return np.array(self.Rl).reshape(3, 3)
 
-    def pose(self) -> list[float]:
-        """[x, y, z, rx, ry, rz] (rotation vector with angle in [0, pi], as the UR reports it)."""
-        return self.pose_array().tolist()
-
     def pose_array(self) -> np.ndarray:
-        """``pose()`` as a new (6,) array."""
+        """[x, y, z, rx, ry, rz] as a new (6,) array (rotation vector with angle in [0, pi], as the UR reports it)."""
         return self.out[:6].copy()
-
-    def jacobian_condition(self) -> float:
-        data = self.model.createData()
-        J = pin.computeFrameJacobian(self.model, data, self.q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        s = np.linalg.svd(J, compute_uv=False)
-        return float(s[-1] / s[0])
 
     # ---- motion ----------------------------------------------------------------------------------------------
     def _integrate(self, qd: np.ndarray, dt: float) -> None:
@@ -108,14 +97,6 @@ class Arm:
         K.integrate(q, qd, dt, QD_LIMIT)
         self.q, self.qd = q, qd
         self.update()
-
-    def step_twist(self, twist_cmd, dt: float) -> None:
-        """Follow a commanded TCP twist [v, w] (base frame, about the TCP), 6 floats."""
-        self.q = q = self.q.copy()
-        self.qd = qd = np.empty(6)
-        K.arm_twist(q, qd, np.asarray(twist_cmd, dtype=float), self.kin, self.st, self.out, self.par, dt)
-        self.unpack()
-        self._servo_prev = None
 
     def force_cycle(self, fm, w_true: np.ndarray, dt: float) -> None:
         """One force-mode cycle: ``fm``'s control law on the measured wrench ((6,) array), then the twist, in one

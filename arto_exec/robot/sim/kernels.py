@@ -2,7 +2,9 @@
 kinematics, Jacobian and log3 of the UR5e.
 
 Why compiled: every simulated 2 ms cycle runs these once, and as Python (float by float, or numpy on 6-vectors,
-where the call overhead is the cost) they took ~9 of the ~22 us a cycle costs; one call here takes ~1 us. The
+where the call overhead is the cost) they took ~9 of the ~22 us a cycle costs; ``Arm.force_cycle`` (wrapper and
+kernel) now takes 2.2 us, and most of that is the dispatcher unboxing the arguments (26 of them: 4.3 us), hence
+the packed state. The
 kinematic parameters are read from the planner's Pinocchio model (``arm.Arm``), and tests check the results
 against Pinocchio's own ``forwardKinematics`` / ``computeFrameJacobian`` / ``log3``.
 

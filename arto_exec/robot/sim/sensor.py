@@ -171,10 +171,6 @@ class FTSensor:
             out[:] = math.nan
         return out
 
-    def read(self, w, dt: float) -> list:
-        """One reported sample (6 floats) for the true contact wrench ``w`` (6 floats, base frame)."""
-        return self.read_array(np.asarray(w, dtype=float), dt).tolist()
-
     def zero_now(self, true_wrench) -> None:
         """zeroFtSensor: the current reading becomes the zero, noise included (the real files start 0.1-0.4 N off
         zero right after zeroing, e.g. Force_Y 0.39-0.46 N in ATC_5__Butt_2N_800_n10.csv)."""
